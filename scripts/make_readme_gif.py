@@ -1,0 +1,60 @@
+"""Write videos/hunting.gif, the animation the README shows (under 3 MB).
+
+The truck of Table B-1 (set ``table_b1_corrected``) at 90 km/h (25 m/s),
+above its critical speed of about 60 km/h, released with the leading
+wheelset 3 mm off centre: the oscillation grows into the flange-limited
+hunting limit cycle (about 1.1 Hz) within a few seconds. Chase view,
+lateral and yaw motion exaggerated (the factor is written in the frame),
+the true-scale ``Y_w1`` trace at the bottom left.
+
+Run from the repository root::
+
+    python scripts/make_readme_gif.py [--out videos/hunting.gif]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MAX_BYTES = 3_000_000
+
+SPEED_M_S = 25.0
+DURATION = 8.0
+INITIAL = {"Y_w1": 0.003}
+WIDTH, HEIGHT, FPS = 480, 270, 20  # GIF delays are whole centiseconds: 20 frames/s is exact
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "videos" / "hunting.gif"))
+    args = ap.parse_args(argv)
+
+    from railhunt import render
+    from railhunt.errors import RailhuntError
+
+    try:
+        render.ensure_gl_backend()
+        import railhunt
+
+        params = railhunt.load_params()
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        path = render.render_simulation(
+            params, SPEED_M_S, DURATION, engine="reference", initial=INITIAL, camera="chase",
+            width=WIDTH, height=HEIGHT, fps=FPS, out=args.out, high_quality=True,
+        )
+    except RailhuntError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    size = path.stat().st_size
+    print(f"wrote {path} ({size / 1e6:.2f} MB, {WIDTH}x{HEIGHT}, {FPS} frames/s, {DURATION:g} s)")
+    if size >= MAX_BYTES:
+        print(f"error: {path} is {size / 1e6:.2f} MB, over the {MAX_BYTES / 1e6:g} MB limit", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

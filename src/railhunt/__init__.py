@@ -1,0 +1,51 @@
+"""railhunt: hunting stability of a railway truck (bogie) on tangent track.
+
+The reference model is the 12-DOF conventional truck of the seed paper
+(truck frame and two wheelsets; lateral, yaw, vertical and roll each), with
+Kalker's linear creep, the flange force of eq. (15) and the data of Table B-1.
+
+Quick start
+-----------
+>>> import railhunt
+>>> p = railhunt.load_params().replace(conicity=0.1)
+>>> railhunt.critical_speed(p).speed_km_h            # doctest: +SKIP
+>>> r = railhunt.simulate(p, speed_m_s=30.0, duration=5.0, initial={"Y_w1": 0.003})
+>>> r.plot()                                           # doctest: +SKIP
+
+Layout: :mod:`railhunt.parameters` (Table B-1 with units) ->
+:mod:`railhunt.model` (equations of motion) -> :mod:`railhunt.wheel_rail`
+(creep, support and flange forces, shared by both engines) ->
+:mod:`railhunt.solvers` (RK4, scipy) -> :mod:`railhunt.analysis` (modes,
+critical speed, sweeps) -> :mod:`railhunt.studies` (the paper's studies) ->
+:mod:`railhunt.mujoco_twin` -> :mod:`railhunt.render` -> :mod:`railhunt.cli`.
+"""
+
+from .analysis import critical_speed, critical_speeds, modes, root_locus, sensitivities, sweep
+from .errors import ParameterError, RailhuntError, StabilityError
+from .model import DOF_NAMES, STATE_NAMES, TruckModel
+from .parameters import ParameterSet, available_sets
+from .parameters import load as load_params
+from .simulation import TimeResponse, simulate, simulate_batch
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DOF_NAMES",
+    "STATE_NAMES",
+    "ParameterError",
+    "ParameterSet",
+    "RailhuntError",
+    "StabilityError",
+    "TimeResponse",
+    "TruckModel",
+    "available_sets",
+    "critical_speed",
+    "critical_speeds",
+    "load_params",
+    "modes",
+    "root_locus",
+    "sensitivities",
+    "simulate",
+    "simulate_batch",
+    "sweep",
+]

@@ -1,0 +1,182 @@
+"""Modal analysis of the linearised truck: Lyapunov's indirect method.
+
+The equilibrium (centred running) is asymptotically stable if every
+eigenvalue of ``A(V)`` has a negative real part, unstable if one has a
+positive real part.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..model import DOF_NAMES, N_DOF, TruckModel
+from ..parameters import ParameterSet
+
+__all__ = ["Mode", "ModalAnalysis", "modes", "energy_fractions"]
+
+
+def energy_fractions(eigenvalue: complex, vector: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
+    """Share of each DOF in the kinetic energy of a mode (sums to 1).
+
+    Displacements in m and rad are not comparable; the kinetic energy
+    ``M_ii |lambda v_i|^2`` of each coordinate is, so it decides which DOFs
+    dominate a mode.
+    """
+    v = np.asarray(vector)[:N_DOF]
+    e = mass_diag * np.abs(eigenvalue * v) ** 2
+    if not np.any(e > 0):  # a zero eigenvalue: fall back to potential-free weights
+        e = mass_diag * np.abs(v) ** 2
+    return e / e.sum()
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvalue of ``A(V)`` (one of a complex pair) and its shape.
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        ``real`` [1/s] (growth rate), ``imag`` [rad/s].
+    frequency_hz : float
+        Damped frequency ``|imag| / 2 pi`` [Hz].
+    damping_ratio : float
+        ``-real / |eigenvalue|`` [-]; negative means growing.
+    shape : ndarray of complex, (12,)
+        Displacement part of the eigenvector, scaled so that its
+        largest-energy coordinate is 1.
+    energy : dict
+        Kinetic-energy share of each DOF.
+    """
+
+    eigenvalue: complex
+    frequency_hz: float
+    damping_ratio: float
+    shape: np.ndarray = field(repr=False)
+    energy: dict[str, float] = field(repr=False)
+
+    @property
+    def real(self) -> float:
+        return float(self.eigenvalue.real)
+
+    @property
+    def imag(self) -> float:
+        return float(self.eigenvalue.imag)
+
+    @property
+    def dominant_dofs(self) -> list[str]:
+        """DOFs holding at least 10 % of the mode's kinetic energy, largest first."""
+        items = sorted(self.energy.items(), key=lambda kv: -kv[1])
+        return [k for k, v in items if v >= 0.10] or [items[0][0]]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "real": self.real,
+            "imag": self.imag,
+            "frequency_hz": self.frequency_hz,
+            "damping_ratio": self.damping_ratio,
+            "dominant_dofs": self.dominant_dofs,
+        }
+
+
+@dataclass(frozen=True)
+class ModalAnalysis:
+    """All modes at one speed, sorted by real part, largest (least damped) first."""
+
+    speed_m_s: float
+    modes: list[Mode]
+
+    @property
+    def speed_km_h(self) -> float:
+        return self.speed_m_s * 3.6
+
+    @property
+    def least_damped(self) -> Mode:
+        return self.modes[0]
+
+    @property
+    def stable(self) -> bool:
+        """True if every eigenvalue has a negative real part."""
+        return self.modes[0].real < 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"speed_m_s": self.speed_m_s, "modes": [m.to_dict() for m in self.modes]}
+
+    def table(self) -> str:
+        """Human-readable table of the modes."""
+        lines = [
+            f"modes at V = {self.speed_m_s:.3f} m/s ({self.speed_km_h:.1f} km/h): "
+            + ("stable" if self.stable else "UNSTABLE"),
+            f"{'real [1/s]':>12} {'imag [rad/s]':>13} {'f [Hz]':>9} {'zeta [-]':>9}  dominant DOFs",
+        ]
+        for m in self.modes:
+            lines.append(
+                f"{m.real:12.4f} {m.imag:13.4f} {m.frequency_hz:9.4f} {m.damping_ratio:9.4f}  "
+                + ", ".join(m.dominant_dofs)
+            )
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """Eigenvalues in the complex plane (imag in Hz)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 4))
+        re = [m.real for m in self.modes]
+        f = [m.frequency_hz for m in self.modes]
+        ax.scatter(re, f, s=18)
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("real part [1/s]")
+        ax.set_ylabel("frequency [Hz]")
+        ax.set_title(f"eigenvalues at {self.speed_km_h:.0f} km/h")
+        return ax
+
+
+def _model(system: TruckModel | ParameterSet | None) -> TruckModel:
+    return system if isinstance(system, TruckModel) else TruckModel(system)
+
+
+def modes(system: TruckModel | ParameterSet | None, speed_m_s: float) -> ModalAnalysis:
+    """Modes of the linearised truck at one speed.
+
+    Parameters
+    ----------
+    system : TruckModel or ParameterSet or None
+        The model, or a parameter set to build one from (None: default set).
+    speed_m_s : float
+        Forward speed [m/s], > 0.
+
+    Returns
+    -------
+    ModalAnalysis
+        One entry per complex-conjugate pair (the one with ``imag >= 0``) and
+        per real eigenvalue, sorted by real part, largest first.
+    """
+    from ..errors import RailhuntError
+
+    if not np.isfinite(speed_m_s) or speed_m_s <= 0:
+        raise RailhuntError(f"speed = {speed_m_s!r} m/s: must be > 0")
+    model = _model(system)
+    w, vecs = np.linalg.eig(model.state_matrix(speed_m_s))
+    mdiag = np.diag(model.M)
+    out: list[Mode] = []
+    for k in np.argsort(-w.real, kind="stable"):
+        lam = complex(w[k])
+        if lam.imag < 0:
+            continue
+        frac = energy_fractions(lam, vecs[:, k], mdiag)
+        shape = vecs[:N_DOF, k]
+        shape = shape / shape[int(np.argmax(frac))]
+        mag = abs(lam)
+        out.append(
+            Mode(
+                eigenvalue=lam,
+                frequency_hz=abs(lam.imag) / (2 * np.pi),
+                damping_ratio=(-lam.real / mag) if mag > 0 else 0.0,
+                shape=shape,
+                energy={n: float(e) for n, e in zip(DOF_NAMES, frac)},
+            )
+        )
+    return ModalAnalysis(float(speed_m_s), out)

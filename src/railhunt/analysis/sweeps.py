@@ -1,0 +1,193 @@
+"""Critical speed against a parameter, sensitivities, and root-locus data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..errors import RailhuntError
+from ..model import TruckModel
+from ..parameters import SPEC_BY_KEY, ParameterSet, load
+from .critical_speed import DEFAULT_SPEED_RANGE, critical_speeds
+
+__all__ = ["SweepResult", "sweep", "RootLocus", "root_locus", "sensitivities", "Sensitivity"]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Critical speed against the values of one parameter.
+
+    Attributes
+    ----------
+    parameter : str
+        Parameter key.
+    values : ndarray
+        Parameter values, in the order given [unit of the parameter].
+    critical_speed_m_s : ndarray
+        Critical speeds [m/s]; NaN where stable over the searched range.
+    """
+
+    parameter: str
+    values: np.ndarray
+    critical_speed_m_s: np.ndarray
+
+    @property
+    def critical_speed_km_h(self) -> np.ndarray:
+        return self.critical_speed_m_s * 3.6
+
+    @property
+    def unit(self) -> str:
+        return SPEC_BY_KEY[self.parameter].unit
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "parameter": self.parameter,
+            "unit": self.unit,
+            "points": [
+                {
+                    "value": float(v),
+                    "critical_speed_m_s": None if np.isnan(c) else float(c),
+                    "critical_speed_km_h": None if np.isnan(c) else float(c * 3.6),
+                }
+                for v, c in zip(self.values, self.critical_speed_m_s)
+            ],
+        }
+
+    def power_law(self) -> tuple[float, float, float]:
+        """Fit ``V_cr = C x^n``: returns ``(C [m/s / unit^n], n, R^2)`` (log-log least squares)."""
+        ok = np.isfinite(self.critical_speed_m_s) & (self.values > 0)
+        lx, ly = np.log(self.values[ok]), np.log(self.critical_speed_m_s[ok])
+        n, lc = np.polyfit(lx, ly, 1)
+        resid = ly - (n * lx + lc)
+        r2 = 1.0 - resid.var() / ly.var()
+        return float(np.exp(lc)), float(n), float(r2)
+
+    def plot(self, ax=None, km_h: bool = True, **kw):
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 4))
+        y = self.critical_speed_km_h if km_h else self.critical_speed_m_s
+        ax.plot(self.values, y, "o-", **kw)
+        ax.set_xlabel(f"{SPEC_BY_KEY[self.parameter].symbol} [{self.unit}]")
+        ax.set_ylabel("critical speed [km/h]" if km_h else "critical speed [m/s]")
+        ax.grid(alpha=0.3)
+        return ax
+
+
+def sweep(
+    parameter: str,
+    values: Sequence[float],
+    params: ParameterSet | None = None,
+    speed_range: Sequence[float] = DEFAULT_SPEED_RANGE,
+) -> SweepResult:
+    """Critical speed for each value of one parameter, the others fixed.
+
+    Parameters
+    ----------
+    parameter : str
+        Key of the parameter swept (any key of the set).
+    values : sequence of float
+        Values, in the order to report them.
+    params : ParameterSet, optional
+        The other parameters (default set).
+    speed_range : (float, float)
+        Speeds searched [m/s].
+    """
+    base = load() if params is None else params
+    if parameter not in SPEC_BY_KEY:
+        raise RailhuntError(f"unknown parameter {parameter!r} (allowed keys: {', '.join(SPEC_BY_KEY)})")
+    if len(values) == 0:
+        raise RailhuntError("sweep needs at least one value")
+    designs = [base.replace(**{parameter: v}) for v in values]  # validates every value
+    vcr = critical_speeds(designs, speed_range=speed_range)
+    return SweepResult(parameter, np.array([d[parameter] for d in designs]), vcr)
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Elasticity ``d ln V_cr / d ln p`` of the critical speed to one parameter."""
+
+    parameter: str
+    elasticity: float
+    speed_down_m_s: float
+    speed_up_m_s: float
+    step: float
+
+
+def sensitivities(
+    params: ParameterSet | None = None,
+    keys: Sequence[str] | None = None,
+    step: float = 0.1,
+) -> list[Sensitivity]:
+    """Elasticities of the critical speed, by central differences of ``+-step`` (relative).
+
+    Sorted by magnitude, largest first. Parameters with a zero value or not
+    used by the model are skipped.
+    """
+    base = load() if params is None else params
+    keys = [k for k in (keys or SPEC_BY_KEY) if SPEC_BY_KEY[k].used and base[k] != 0.0]
+    designs = []
+    for k in keys:
+        designs.append(base.replace(**{k: base[k] * (1 - step)}))
+        designs.append(base.replace(**{k: base[k] * (1 + step)}))
+    v = critical_speeds(designs).reshape(-1, 2)
+    out = []
+    for k, (lo, hi) in zip(keys, v):
+        e = float(np.log(hi / lo) / np.log((1 + step) / (1 - step)))
+        out.append(Sensitivity(k, e, float(lo), float(hi), step))
+    out.sort(key=lambda s: -abs(s.elasticity) if np.isfinite(s.elasticity) else 0.0)
+    return out
+
+
+@dataclass(frozen=True)
+class RootLocus:
+    """Eigenvalues against speed: ``eigenvalues[k]`` are those of ``A(speeds[k])``."""
+
+    speeds_m_s: np.ndarray
+    eigenvalues: np.ndarray
+
+    def max_real_part(self) -> np.ndarray:
+        return self.eigenvalues.real.max(axis=1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "speeds_m_s": self.speeds_m_s.tolist(),
+            "real": self.eigenvalues.real.tolist(),
+            "imag": self.eigenvalues.imag.tolist(),
+        }
+
+    def plot(self, axes=None, real_limit: float = -30.0):
+        """Left: real part against speed; right: complex plane (frequency in Hz) coloured by speed."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            _, axes = plt.subplots(1, 2, figsize=(11, 4))
+        kmh = np.repeat(self.speeds_m_s[:, None] * 3.6, self.eigenvalues.shape[1], axis=1)
+        ev = self.eigenvalues
+        keep = (ev.imag >= 0) & (ev.real > real_limit)
+        axes[0].scatter(kmh[keep], ev.real[keep], s=4, c=ev.imag[keep] / (2 * np.pi), cmap="viridis")
+        axes[0].axhline(0, color="k", lw=0.8)
+        axes[0].set_xlabel("speed [km/h]")
+        axes[0].set_ylabel("real part [1/s]")
+        sc = axes[1].scatter(ev.real[keep], ev.imag[keep] / (2 * np.pi), s=4, c=kmh[keep], cmap="plasma")
+        axes[1].axvline(0, color="k", lw=0.8)
+        axes[1].set_xlabel("real part [1/s]")
+        axes[1].set_ylabel("frequency [Hz]")
+        plt.colorbar(sc, ax=axes[1], label="speed [km/h]")
+        return axes
+
+
+def root_locus(params: ParameterSet | TruckModel | None, speeds_m_s: Sequence[float]) -> RootLocus:
+    """Eigenvalues of ``A(V)`` for each speed [m/s] (one stacked eigenvalue call)."""
+    model = params if isinstance(params, TruckModel) else TruckModel(params)
+    V = np.asarray(speeds_m_s, float)
+    if V.ndim != 1 or V.size == 0 or not np.all(np.isfinite(V)) or np.any(V <= 0):
+        raise RailhuntError("root locus speeds must be finite and > 0 m/s")
+    P = model.parts
+    A = P.A0[None] + P.A_inv[None] / V[:, None, None] + P.A_lin[None] * V[:, None, None]
+    ev = np.linalg.eigvals(A)
+    ev = np.take_along_axis(ev, np.argsort(-ev.real, axis=1), axis=1)
+    return RootLocus(V, ev)

@@ -1,0 +1,33 @@
+"""The truck's equations of motion (reference model) and its geometry."""
+
+from .geometry import (
+    BODIES,
+    DOF_NAMES,
+    DOFS_PER_BODY,
+    N_DOF,
+    STATE_NAMES,
+    SpringElement,
+    body_origin,
+    dof_index,
+    point_jacobian,
+    spring_elements,
+)
+from .truck import FLANGE_DOFS, TruckModel, mass_matrix, suspension_matrices, wheel_rail_matrices
+
+__all__ = [
+    "BODIES",
+    "DOF_NAMES",
+    "DOFS_PER_BODY",
+    "FLANGE_DOFS",
+    "N_DOF",
+    "STATE_NAMES",
+    "SpringElement",
+    "TruckModel",
+    "body_origin",
+    "dof_index",
+    "mass_matrix",
+    "point_jacobian",
+    "spring_elements",
+    "suspension_matrices",
+    "wheel_rail_matrices",
+]

@@ -1,0 +1,265 @@
+"""Cross-validation of the MuJoCo twin against the reference model.
+
+Both engines run from the same initial state with the same step; per DOF the
+result gives the largest absolute difference, the RMS of the difference
+normalised by the reference signal's RMS, and the dominant frequency, growth
+rate and final amplitude of each engine's signal
+(:func:`railhunt.analysis.oscillation_metrics`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..analysis import oscillation_metrics
+from ..errors import RailhuntError
+from ..io import atomic_path, ensure_dir
+from ..model import DOF_NAMES
+from ..parameters import ParameterSet, load
+from ..simulation import DEFAULT_DT, TimeResponse, initial_state, simulate
+from .simulate import simulate_mujoco
+
+__all__ = ["CrossvalResult", "crossval", "dof_comparison", "spring_nonlinearity"]
+
+PLOT_DOFS = ("Y_w1", "psi_w1", "Y_t", "psi_t")
+
+
+def _f(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def _unit(dof: str) -> str:
+    return "m" if dof.startswith(("Y", "Z")) else "rad"
+
+
+def dof_comparison(t: np.ndarray, ref: np.ndarray, muj: np.ndarray, t_start: float = 0.0) -> dict[str, Any]:
+    """Differences and oscillation metrics of one signal from the two engines.
+
+    ``nrms = rms(muj - ref) / rms(ref)`` [-] (``inf`` if the reference is
+    identically zero and the twin is not, 0 if both are).
+    """
+    diff = muj - ref
+    rms_ref = float(np.sqrt(np.mean(ref**2)))
+    rms_diff = float(np.sqrt(np.mean(diff**2)))
+    nrms = rms_diff / rms_ref if rms_ref > 0 else (0.0 if rms_diff == 0 else math.inf)
+    mr = oscillation_metrics(t, ref, t_start)
+    mm = oscillation_metrics(t, muj, t_start)
+    return {
+        "max_abs_diff": float(np.max(np.abs(diff))),
+        "rms_diff": rms_diff,
+        "rms_reference": rms_ref,
+        "nrms": nrms,
+        "frequency_hz": {"reference": mr.frequency_hz, "mujoco": mm.frequency_hz},
+        "growth_rate": {"reference": mr.growth_rate, "mujoco": mm.growth_rate},
+        "amplitude": {"reference": mr.amplitude, "mujoco": mm.amplitude},
+    }
+
+
+@dataclass
+class CrossvalResult:
+    """Outcome of :func:`crossval`.
+
+    Attributes
+    ----------
+    speed_m_s, duration, dt : float
+        Run settings [m/s, s, s].
+    initial : dict
+        Initial values by state name.
+    dofs : dict
+        Per DOF: ``max_abs_diff`` [m or rad], ``rms_diff``, ``rms_reference``,
+        ``nrms`` [-], ``frequency_hz``, ``growth_rate`` [1/s], ``amplitude``
+        (each ``{"reference": ..., "mujoco": ...}``).
+    reference, mujoco : TimeResponse
+        The two runs.
+    plot_path : Path or None
+        Overlay plot, if written.
+    """
+
+    speed_m_s: float
+    duration: float
+    dt: float
+    initial: dict[str, float]
+    dofs: dict[str, dict[str, Any]]
+    reference: TimeResponse = field(repr=False)
+    mujoco: TimeResponse = field(repr=False)
+    params_name: str = "custom"
+    plot_path: Path | None = None
+
+    def __getitem__(self, dof: str) -> dict[str, Any]:
+        return self.dofs[dof]
+
+    def relative_difference(self, dof: str, key: str) -> float:
+        """``|mujoco - reference| / |reference|`` of ``frequency_hz``, ``growth_rate`` or ``amplitude``."""
+        v = self.dofs[dof][key]
+        return abs(v["mujoco"] - v["reference"]) / abs(v["reference"])
+
+    def to_dict(self) -> dict[str, Any]:
+        def clean(x):
+            if isinstance(x, dict):
+                return {k: clean(v) for k, v in x.items()}
+            if isinstance(x, float):
+                return _f(x)
+            return x
+
+        return {
+            "speed_m_s": self.speed_m_s,
+            "speed_km_h": self.speed_m_s * 3.6,
+            "duration_s": self.duration,
+            "dt_s": self.dt,
+            "initial": dict(self.initial),
+            "params": self.params_name,
+            "integrator": self.mujoco.info.get("integrator"),
+            "callback": self.mujoco.info.get("callback"),
+            "variant": self.mujoco.info.get("variant"),
+            "dofs": clean(self.dofs),
+            "plot": None if self.plot_path is None else str(self.plot_path),
+        }
+
+    def summary(self) -> str:
+        init = ", ".join(f"{k}={v:g}" for k, v in self.initial.items()) or "zero"
+        lines = [
+            f"cross-validation at V = {self.speed_m_s:.3f} m/s ({self.speed_m_s * 3.6:.1f} km/h), "
+            f"{self.duration:g} s, dt = {self.dt:g} s, initial {init}; MuJoCo "
+            f"{self.mujoco.info.get('integrator')} ({self.mujoco.info.get('variant')} springs, "
+            f"{self.mujoco.info.get('callback')} callback)",
+            f"{'DOF':>7} {'max|diff|':>11} {'NRMS':>9} {'f_ref [Hz]':>10} {'f_mj [Hz]':>10} "
+            f"{'s_ref [1/s]':>11} {'s_mj [1/s]':>11}",
+        ]
+        for dof, r in self.dofs.items():
+            u = _unit(dof)
+            nrms = f"{100 * r['nrms']:8.4f}%" if math.isfinite(r["nrms"]) else f"{'n/a':>9}"
+            lines.append(
+                f"{dof:>7} {r['max_abs_diff']:9.3g} {u:<1} {nrms} {r['frequency_hz']['reference']:10.4f} "
+                f"{r['frequency_hz']['mujoco']:10.4f} {r['growth_rate']['reference']:11.4f} {r['growth_rate']['mujoco']:11.4f}"
+            )
+        if self.plot_path is not None:
+            lines.append(f"overlay plot: {self.plot_path}")
+        return "\n".join(lines)
+
+    def plot(self, dofs: Sequence[str] = PLOT_DOFS):
+        """Overlay of both engines (top of each pair) and their difference; returns the figure."""
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(len(dofs), 2, sharex=True, figsize=(11, 2.0 * len(dofs)), squeeze=False)
+        t = self.reference.t
+        for i, d in enumerate(dofs):
+            k, unit = (1e3, "mm") if _unit(d) == "m" else (1e3, "mrad")
+            ax, axd = axes[i]
+            ax.plot(t, self.reference[d] * k, lw=1.2, label="reference")
+            ax.plot(self.mujoco.t, self.mujoco[d] * k, "--", lw=1.0, label="MuJoCo")
+            ax.set_ylabel(f"{d} [{unit}]")
+            ax.grid(alpha=0.3)
+            axd.plot(t, (self.mujoco[d] - self.reference[d]) * k, lw=0.9, color="C3")
+            axd.set_ylabel(f"diff [{unit}]")
+            axd.grid(alpha=0.3)
+        axes[0, 0].legend(loc="upper right", fontsize=8)
+        axes[0, 0].set_title(f"V = {self.speed_m_s * 3.6:.1f} km/h: both engines")
+        axes[0, 1].set_title("MuJoCo - reference")
+        axes[-1, 0].set_xlabel("t [s]")
+        axes[-1, 1].set_xlabel("t [s]")
+        fig.tight_layout()
+        return fig
+
+
+def crossval(
+    params: ParameterSet | None,
+    speed_m_s: float,
+    duration: float,
+    initial: Mapping[str, float],
+    dt: float | None = None,
+    out_dir=None,
+    integrator: str = "rk4",
+    callback: str = "auto",
+    variant: str = "geometric",
+    t_start: float = 0.0,
+    dofs: Sequence[str] = DOF_NAMES,
+) -> CrossvalResult:
+    """Run both engines from the same initial state and compare them DOF by DOF.
+
+    Parameters
+    ----------
+    params : ParameterSet or None
+        Parameters (None: default set).
+    speed_m_s : float
+        Forward speed [m/s].
+    duration : float
+        Simulated time [s].
+    initial : mapping
+        Initial values by state name, e.g. ``{"Y_w1": 0.001}`` [m].
+    dt : float, optional
+        Step of both engines [s] (default the reference's 1e-3 s).
+    out_dir : path, optional
+        Folder for the overlay plot ``crossval.png`` (atomic write).
+    integrator, callback, variant
+        MuJoCo options (:func:`simulate_mujoco`).
+    t_start : float
+        Start of the window for frequency, growth rate and amplitude [s].
+    dofs : sequence of str
+        DOFs to compare (default all 12).
+
+    Returns
+    -------
+    CrossvalResult
+    """
+    p = load() if params is None else params
+    h = DEFAULT_DT if dt is None else float(dt)
+    unknown = [d for d in dofs if d not in DOF_NAMES]
+    if unknown:
+        raise RailhuntError(f"unknown DOF(s) {unknown} (allowed: {', '.join(DOF_NAMES)})")
+    x0 = initial_state(initial)
+    ref = simulate(p, speed_m_s, duration, h, dict(initial))
+    muj = simulate_mujoco(p, speed_m_s, duration, h, x0, integrator=integrator, callback=callback, variant=variant)
+    rows = {d: dof_comparison(ref.t, ref[d], muj[d], t_start) for d in dofs}
+    res = CrossvalResult(float(speed_m_s), float(duration), h, {k: float(v) for k, v in initial.items()}, rows, ref, muj,
+                         getattr(p, "name", "custom"))
+    if out_dir is not None:
+        folder = ensure_dir(out_dir)
+        path = folder / "crossval.png"
+        fig = res.plot()
+        import matplotlib.pyplot as plt
+
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+        plt.close(fig)
+        res.plot_path = path
+    return res
+
+
+def spring_nonlinearity(params: ParameterSet | None, amplitudes_m: Sequence[float], speed_m_s: float | None = None):
+    """Size of the tendons' geometric nonlinearity along the hunting mode.
+
+    The state is the real part of the reference model's least-damped mode at
+    ``speed_m_s`` (default: the critical speed), scaled so that
+    ``|Y_w1| = a``. Returns, per amplitude ``a`` [m], the relative difference
+    ``|Q_geo - Q_lin| / |Q_lin|`` (Euclidean norms) of the suspension's
+    generalised forces of the geometric (spatial tendon) and the exact linear
+    (fixed tendon) model, no wheel-rail forces involved.
+    """
+    import mujoco
+
+    from ..analysis import critical_speed, modes
+    from .model import build_model
+
+    p = load() if params is None else params
+    V = critical_speed(p).speed_m_s if speed_m_s is None else speed_m_s
+    shape = np.real(modes(p, V).least_damped.shape)
+    shape = shape / shape[DOF_NAMES.index("Y_w1")]
+    out = {}
+    mg, ml = build_model(p), build_model(p, variant="linear")
+    for a in amplitudes_m:
+        Q = []
+        for m in (mg, ml):
+            d = mujoco.MjData(m)
+            d.qpos[:] = a * shape
+            mujoco.mj_forward(m, d)
+            Q.append(d.qfrc_passive.copy())
+        out[float(a)] = float(np.linalg.norm(Q[0] - Q[1]) / np.linalg.norm(Q[1]))
+    return out

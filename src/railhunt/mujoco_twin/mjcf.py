@@ -1,0 +1,184 @@
+"""MJCF text of the truck (``models/truck/truck.xml``) and its geometry rules.
+
+The model file is written by :func:`truck_mjcf` from a parameter set, so that
+the file and :func:`railhunt.mujoco_twin.build_model` follow one set of
+geometry rules (:func:`site_positions`, :func:`visual_geoms`). The file holds
+the topology, the visuals and the default numbers (Table B-1, set
+``table_b1_corrected``); ``build_model`` loads it through ``mujoco.MjSpec``
+and writes the numbers of any parameter set into it.
+
+Geometry of a spring-damper
+---------------------------
+:func:`railhunt.model.geometry.spring_elements` describes each element as a
+zero-length bushing at a point ``P`` acting along axis ``e``. A spatial
+tendon needs two separate sites, so site ``<name>_a`` (on ``body_a``) sits at
+``P - s/2 e`` and ``<name>_b`` (on ``body_b``) at ``P + s/2 e``, with the
+separation ``s`` = :data:`TENDON_SEPARATION` (0.3 m, about the length of a
+real axle-box spring or damper). The rest length is ``s``: every tendon is
+unstressed at ``q = 0``. Its elongation is ``e . (u_b - u_a)`` to first
+order (the lever arms of the reference model, exactly, at q = 0) plus
+``|u_perp|^2 / (2 s)`` from the motion across its axis: the geometric
+nonlinearity that the linear reference model leaves out.
+
+This module does not import mujoco.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from ..model.geometry import BODIES, DOFS_PER_BODY, body_origin, spring_elements
+
+__all__ = [
+    "TENDON_SEPARATION",
+    "BODY_NAMES",
+    "GROUND",
+    "site_positions",
+    "visual_geoms",
+    "truck_mjcf",
+]
+
+#: Distance [m] between the two sites of a spring-damper tendon (its rest length).
+TENDON_SEPARATION = 0.3
+#: MuJoCo body of each reference body (``"ground"`` is the world body).
+BODY_NAMES = {"t": "truck", "w1": "wheelset1", "w2": "wheelset2"}
+GROUND = "world"
+#: Joint type and axis of each coordinate (in the body frame), in DOFS_PER_BODY order.
+JOINTS = {"Y": ("slide", (0, 1, 0)), "psi": ("hinge", (0, 0, 1)), "Z": ("slide", (0, 0, 1)), "phi": ("hinge", (1, 0, 0))}
+
+# Visual dimensions [m] that the paper does not give (appearance only).
+_TREAD_IN, _TREAD_OUT = 0.035, 0.100  # tread width inboard / outboard of the contact point
+_FLANGE_WIDTH, _FLANGE_HEIGHT = 0.030, 0.028
+_AXLE_RADIUS = 0.08
+_BEAM = (0.16, 0.22)  # frame beam width, height
+
+
+def site_positions(p: Mapping[str, float], separation: float = TENDON_SEPARATION):
+    """Sites of every spring-damper: ``{site name: (body, local position [m])}``.
+
+    ``body`` is ``"t"``, ``"w1"``, ``"w2"`` or ``"ground"``; positions are in
+    the body frame (the body origin is its centre of mass, see
+    :func:`railhunt.model.geometry.body_origin`).
+    """
+    out = {}
+    for e in spring_elements(p):
+        axis = np.zeros(3)
+        axis[e.axis] = 1.0
+        P = np.asarray(e.point, float)
+        out[f"{e.name}_a"] = (e.body_a, P - 0.5 * separation * axis - body_origin(e.body_a, p))
+        out[f"{e.name}_b"] = (e.body_b, P + 0.5 * separation * axis - body_origin(e.body_b, p))
+    return out
+
+
+def visual_geoms(p: Mapping[str, float]):
+    """Visual geoms ``{name: (body, type, size, pos, zaxis, rgba)}`` from the parameters.
+
+    Wheels: a coned tread (two cylinders whose radii follow
+    ``r_0 - lambda (|y| - a)``, the cone of the conicity) and a flange on the
+    inner side, at the contact points ``y = +-a``; axle; frame: side beams
+    through the axle boxes (``y = +-d_p``), a transom at each secondary
+    suspension height.
+    """
+    a, r0, lam, L_b, d_p, b_2, h_T, h_t = (p[k] for k in ("a", "r_0", "conicity", "L_b", "d_p", "b_2", "h_T", "h_t"))
+    g = {}
+    y_axis = (0, 1, 0)
+    for w in ("w1", "w2"):
+        b = BODY_NAMES[w]
+        g[f"{b}_axle"] = (w, "cylinder", (_AXLE_RADIUS, a + _TREAD_OUT), (0, 0, 0), y_axis, "0.45 0.45 0.5 1")
+        for s, side in ((1, "left"), (-1, "right")):
+            # inner half of the tread (|y| from a - TREAD_IN to a) and outer half (a to a + TREAD_OUT)
+            r_in = r0 + lam * 0.5 * _TREAD_IN
+            r_out = r0 - lam * 0.5 * _TREAD_OUT
+            g[f"{b}_tread_in_{side}"] = (w, "cylinder", (r_in, 0.5 * _TREAD_IN), (0, s * (a - 0.5 * _TREAD_IN), 0), y_axis, "0.6 0.6 0.62 1")
+            g[f"{b}_tread_out_{side}"] = (w, "cylinder", (r_out, 0.5 * _TREAD_OUT), (0, s * (a + 0.5 * _TREAD_OUT), 0), y_axis, "0.6 0.6 0.62 1")
+            r_f = r0 + lam * _TREAD_IN + _FLANGE_HEIGHT
+            g[f"{b}_flange_{side}"] = (
+                w, "cylinder", (r_f, 0.5 * _FLANGE_WIDTH), (0, s * (a - _TREAD_IN - 0.5 * _FLANGE_WIDTH), 0), y_axis, "0.5 0.5 0.55 1",
+            )
+    bw, bh = _BEAM
+    zt = -h_t  # frame geoms relative to the truck CM
+    for s, side in ((1, "left"), (-1, "right")):
+        g[f"truck_side_beam_{side}"] = ("t", "box", (L_b + 0.35, 0.5 * bw, 0.5 * bh), (0, s * d_p, zt), None, "0.2 0.35 0.6 1")
+        g[f"truck_bolster_pad_{side}"] = ("t", "box", (0.2, 0.12, 0.5 * max(h_T, 0.05)), (0, s * b_2, zt + 0.5 * h_T), None, "0.25 0.4 0.65 1")
+    g["truck_transom"] = ("t", "box", (0.5 * bw, b_2, 0.5 * bh), (0, 0, zt), None, "0.2 0.35 0.6 1")
+    return g
+
+
+def _v(x) -> str:
+    return " ".join(repr(float(c)) if not float(c).is_integer() else str(int(c)) if abs(c) < 1e15 else repr(float(c)) for c in x)
+
+
+def truck_mjcf(p: Mapping[str, float], separation: float = TENDON_SEPARATION, name: str = "railhunt_truck") -> str:
+    """MJCF text of the truck for parameter set ``p`` (what models/truck/truck.xml holds)."""
+    sites = site_positions(p, separation)
+    geoms = visual_geoms(p)
+    inertia = {
+        # I_ty is not in Table B-1 and no pitch DOF exists: set equal to I_tx (any value
+        # satisfying the triangle inequality gives the same dynamics).
+        "t": (p["m_t"], (p["I_tx"], p["I_tx"], p["I_tz"])),
+        "w1": (p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])),
+        "w2": (p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])),
+    }
+    L = []
+    w = L.append
+    w(f'<mujoco model="{name}">')
+    w("  <!-- Generated by railhunt.mujoco_twin.mjcf.truck_mjcf from parameter set "
+      f"{getattr(p, 'name', 'custom')} (Table B-1).\n"
+      "       Numbers here are the defaults; railhunt.mujoco_twin.build_model writes any parameter set\n"
+      "       into this topology through mujoco.MjSpec. See README.md beside this file. -->")
+    w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
+    w("  <!-- Perturbation model about the loaded equilibrium: preloads are balanced, so gravity is off.\n"
+      "       Geoms are visual only (no contacts): the rails act through the wheel-rail callback. -->")
+    w(f'  <option timestep="0.001" integrator="RK4" gravity="0 0 0">')
+    w('    <flag contact="disable"/>')
+    w("  </option>")
+    w("  <default>")
+    w('    <geom contype="0" conaffinity="0" group="1"/>')
+    w('    <site size="0.025" group="3" rgba="0.9 0.5 0.1 1"/>')
+    w('    <tendon width="0.01" rgba="0.85 0.65 0.1 1"/>')
+    w("  </default>")
+    w("  <custom>")
+    w("    <!-- The full parameter set (SI units), read by the wheel-rail callback. -->")
+    for k, v in p.items():
+        w(f'    <numeric name="{k}" data="{_v([v])}"/>')
+    w("  </custom>")
+    w("  <worldbody>")
+    for s_name, (body, pos) in sites.items():
+        if body == "ground":
+            w(f'    <site name="{s_name}" pos="{_v(pos)}"/>')
+    for b in BODIES:
+        bn = BODY_NAMES[b]
+        m, I = inertia[b]
+        w(f'    <!-- flat topology: every body is a child of the world, so the mass matrix stays diagonal -->')
+        w(f'    <body name="{bn}" pos="{_v(body_origin(b, p))}">')
+        w(f'      <inertial pos="0 0 0" mass="{_v([m])}" diaginertia="{_v(I)}"/>')
+        for d in DOFS_PER_BODY:
+            typ, ax = JOINTS[d]
+            w(f'      <joint name="{d}_{b}" type="{typ}" axis="{_v(ax)}"/>')
+        for g_name, (gb, typ, size, pos, zaxis, rgba) in geoms.items():
+            if gb != b:
+                continue
+            za = f' zaxis="{_v(zaxis)}"' if zaxis is not None else ""
+            w(f'      <geom name="{g_name}" type="{typ}" size="{_v(size)}" pos="{_v(pos)}"{za} rgba="{rgba}"/>')
+        for s_name, (body, pos) in sites.items():
+            if body == b:
+                w(f'      <site name="{s_name}" pos="{_v(pos)}"/>')
+        w("    </body>")
+    w("  </worldbody>")
+    w("  <tendon>")
+    w(f"    <!-- One spatial tendon per spring-damper of railhunt.model.geometry.spring_elements;\n"
+      f"         sites {separation:g} m apart along the axis of action, rest length = separation. -->")
+    for e in spring_elements(p):
+        w(
+            f'    <spatial name="{e.name}" stiffness="{_v([p[e.stiffness_key]])}" damping="{_v([p[e.damping_key]])}" '
+            f'springlength="{_v([separation])}">'
+        )
+        w(f'      <site site="{e.name}_a"/>')
+        w(f'      <site site="{e.name}_b"/>')
+        w("    </spatial>")
+    w("  </tendon>")
+    w("</mujoco>")
+    return "\n".join(L) + "\n"

@@ -1,0 +1,320 @@
+"""Render a recorded response of the truck into a video.
+
+The physics is never run by the renderer: a :class:`~railhunt.TimeResponse`
+(from either engine, at its own time step) is resampled at the frame times
+``t_0 + k / fps`` (linear interpolation of the 12 coordinates), and each
+frame is posed (``qpos``, track furniture, ``mj_forward``) and rendered. The
+frame rate therefore never changes the integration step, and the number of
+frames is ``round(duration x fps)``.
+
+Lateral and yaw motions of hunting are millimetres and milliradians, a pixel
+or less at 640x360: they are drawn multiplied by ``exaggerate`` (stated in
+every frame). The default is chosen per response so that the largest lateral
+displacement reads as about 0.2 m, rounded down to 1, 2 or 5 x 10^n
+(:func:`default_exaggeration`); the ``Y_w1`` trace in the overlay stays true
+to scale.
+
+Speed: Mesa llvmpipe (EGL, 2 cores) renders the chase view at 640x360 at
+about 60 frames/s without shadows, reflections and multisampling, 6-8 frames/s
+with them (``high_quality=True``), so the default is the fast setting.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..errors import RailhuntError
+from ..io import check_writable
+from ..model import DOF_NAMES, N_DOF
+from .backend import ensure_gl_backend, import_mujoco
+from .overlay import Overlay
+from .scene import CAMERAS, ScenePoser, load_scene
+from .video import VIDEO_SUFFIXES, Progress, video_writer
+
+__all__ = ["render_response", "render_simulation", "benchmark", "default_exaggeration", "check_render_options"]
+
+MAX_SIZE = 4096
+#: Largest lateral displacement [m] in the picture that the default exaggeration aims at.
+TARGET_LATERAL = 0.2
+EXAGGERATION_RANGE = (1.0, 500.0)
+
+
+def _positive(name, value, unit, integer=False, upper=None):
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        v = float(value)
+    except (TypeError, ValueError):
+        raise RailhuntError(f"{name} = {value!r}: not a number (allowed: > 0{' ' + unit if unit else ''})") from None
+    if integer and (not math.isfinite(v) or v != int(v)):
+        raise RailhuntError(f"{name} = {value!r}: must be a whole number of {unit}")
+    if not math.isfinite(v) or v <= 0 or (upper is not None and v > upper):
+        rng = f"> 0 and <= {upper:g}" if upper is not None else "> 0 and finite"
+        raise RailhuntError(f"{name} = {value!r}: allowed {rng}{' ' + unit if unit else ''}")
+    return int(v) if integer else v
+
+
+def check_render_options(camera="chase", exaggerate=None, width=640, height=360, fps=30, out=None):
+    """Validate the user's render options; return them normalised.
+
+    Raises :class:`RailhuntError` naming the bad value and what is allowed.
+    """
+    if camera not in CAMERAS:
+        raise RailhuntError(f"camera {camera!r}: allowed {', '.join(CAMERAS)}")
+    w = _positive("width", width, "pixels", integer=True, upper=MAX_SIZE)
+    h = _positive("height", height, "pixels", integer=True, upper=MAX_SIZE)
+    f = _positive("fps", fps, "frames/s", upper=240)
+    k = None if exaggerate is None else _positive("exaggerate", exaggerate, "", upper=EXAGGERATION_RANGE[1])
+    if out is None:
+        raise RailhuntError(f"no output file: give one ending in {' or '.join(VIDEO_SUFFIXES)}")
+    p = check_writable(out, VIDEO_SUFFIXES)
+    if p.suffix.lower() == ".mp4" and (w % 2 or h % 2):
+        raise RailhuntError(f"width x height = {w}x{h}: mp4 (H.264, yuv420p) needs both even; use e.g. {w + w % 2}x{h + h % 2}")
+    return camera, k, w, h, f, p
+
+
+def default_exaggeration(response) -> float:
+    """Factor that makes the largest lateral displacement about 0.2 m on screen.
+
+    Rounded down to 1, 2 or 5 x 10^n and clipped to [1, 500]; a response
+    with no lateral motion gets 100.
+    """
+    cols = [DOF_NAMES.index(f"Y_{b}") for b in ("t", "w1", "w2")]
+    peak = float(np.max(np.abs(np.asarray(response.states)[:, cols]))) if len(response.t) else 0.0
+    if not np.isfinite(peak) or peak <= 0:
+        return 100.0
+    raw = TARGET_LATERAL / peak
+    e = math.floor(math.log10(raw))
+    k = max(m * 10.0**e for m in (1, 2, 5) if m * 10.0**e <= raw * (1 + 1e-12))
+    return float(min(max(k, EXAGGERATION_RANGE[0]), EXAGGERATION_RANGE[1]))
+
+
+def _frames_of(response, fps):
+    t = np.asarray(response.t, float)
+    q = np.asarray(response.states, float)
+    if t.ndim != 1 or len(t) < 2 or q.shape[0] != len(t) or q.shape[1] < N_DOF:
+        raise RailhuntError("response: need at least two recorded times and the 12 coordinates")
+    if not np.all(np.isfinite(q[:, :N_DOF])):
+        raise RailhuntError("response: the recorded states are not finite (the run diverged)")
+    T = t[-1] - t[0]
+    n = int(round(T * fps))
+    if n < 1:
+        raise RailhuntError(f"duration {T:g} s x fps {fps:g} gives no frame (need duration x fps >= 1)")
+    tf = t[0] + np.arange(n) / fps
+    qf = np.column_stack([np.interp(tf, t, q[:, j]) for j in range(N_DOF)])
+    return tf, qf
+
+
+class _Pipeline:
+    """Scene + renderer + overlay for one video; ``frame(i)`` returns pixels."""
+
+    def __init__(self, response, params, camera, exaggerate, width, height, fps, high_quality=False):
+        mujoco = import_mujoco()
+        self.tf, self.qf = _frames_of(response, fps)
+        self.V = float(response.speed_m_s)
+        model = load_scene(params)
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        if not high_quality:
+            model.vis.quality.offsamples = 0
+        self.poser = ScenePoser(model, exaggerate)
+        try:
+            self.renderer = mujoco.Renderer(model, height, width)
+        except Exception as exc:
+            raise RailhuntError(
+                f"cannot open an offscreen renderer (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
+                f"{str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__}); "
+                "call railhunt.render.ensure_gl_backend() before importing mujoco, or set MUJOCO_GL=egl"
+            ) from None
+        flags = self.renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(high_quality)
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = bool(high_quality)
+        self.camera = camera
+        delta = None if params is None else params.get("delta")
+        label = f"{response.engine} engine, {camera} view"
+        self.overlay = Overlay(width, height, self.tf, self.qf[:, DOF_NAMES.index("Y_w1")], self.V, exaggerate, delta, label)
+
+    def __len__(self):
+        return len(self.tf)
+
+    def render(self, i):
+        self.poser.pose(self.qf[i], self.V * self.tf[i])
+        self.renderer.update_scene(self.poser.data, camera=self.camera)
+        return self.renderer.render()
+
+    def frame(self, i):
+        return self.overlay.apply(self.render(i), i)
+
+    def close(self):
+        r, self.renderer = getattr(self, "renderer", None), None
+        if r is not None:
+            r.close()
+
+
+def render_response(
+    response,
+    out,
+    params: Mapping[str, float] | None = None,
+    camera: str = "chase",
+    exaggerate: float | None = None,
+    width: int = 640,
+    height: int = 360,
+    fps: float = 30,
+    progress: bool = True,
+    high_quality: bool = False,
+) -> Path:
+    """Render a recorded response into ``out`` (.mp4 or .gif).
+
+    Parameters
+    ----------
+    response : TimeResponse
+        Recorded states (any engine, any time step).
+    out : path
+        Output file; ``.mp4`` (H.264) or ``.gif``. Written atomically.
+    params : ParameterSet, optional
+        Parameter set of the run: the truck geometry is built from it and its
+        flange clearance ``delta`` [m] is drawn on the trace. None: the
+        geometry of ``models/truck/truck.xml``, no clearance lines.
+    camera : {"chase", "plan"}
+        Camera of ``scene.xml``.
+    exaggerate : float, optional
+        Factor [-] on lateral and yaw motion; None: :func:`default_exaggeration`.
+    width, height : int
+        Frame size [px] (even for mp4).
+    fps : float
+        Frames per second of the video [1/s]; frames = round(duration x fps).
+    progress : bool
+        Progress bar on stderr.
+    high_quality : bool
+        Shadows, reflections and 4x multisampling (about 8x slower on llvmpipe).
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    camera, k, width, height, fps, path = check_render_options(camera, exaggerate, width, height, fps, out)
+    if k is None:
+        k = default_exaggeration(response)
+    pipe = _Pipeline(response, params, camera, k, width, height, fps, high_quality)
+    bar = Progress(len(pipe), f"rendering {path.name}", progress)
+    try:
+        with video_writer(path, width, height, fps) as add:
+            for i in range(len(pipe)):
+                add(pipe.frame(i))
+                bar.update(i + 1)
+    finally:
+        bar.close()
+        pipe.close()
+    return path
+
+
+def render_simulation(
+    params=None,
+    speed_m_s: float = 25.0,
+    duration: float = 8.0,
+    engine: str = "reference",
+    initial: Mapping[str, float] | None = None,
+    camera: str = "chase",
+    exaggerate: float | None = None,
+    width: int = 640,
+    height: int = 360,
+    fps: float = 30,
+    out=None,
+    progress: bool = True,
+    high_quality: bool = False,
+) -> Path:
+    """Simulate the truck, then render the recorded run (:func:`render_response`).
+
+    Parameters
+    ----------
+    params : ParameterSet, optional
+        Parameters (None: the default set).
+    speed_m_s : float
+        Forward speed [m/s].
+    duration : float
+        Simulated and rendered time [s].
+    engine : {"reference", "mujoco"}
+        Simulation engine (:func:`railhunt.simulate`).
+    initial : mapping, optional
+        Initial state by name, e.g. ``{"Y_w1": 0.003}`` [m].
+    camera, exaggerate, width, height, fps, out, progress, high_quality
+        As in :func:`render_response`; ``out`` is required.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from ..parameters import load
+    from ..simulation import simulate
+
+    check_render_options(camera, exaggerate, width, height, fps, out)  # fail before simulating
+    ensure_gl_backend()  # before the mujoco engine imports mujoco
+    if params is None:
+        params = load()
+    response = simulate(params, speed_m_s=speed_m_s, duration=duration, initial=initial, engine=engine)
+    return render_response(response, out, params, camera, exaggerate, width, height, fps, progress, high_quality)
+
+
+def _synthetic_response(duration, speed_m_s=25.0, amplitude=0.007, freq=1.1):
+    """A hunting-like motion (sinusoids at ``freq`` [Hz]) for benchmarks; no simulation."""
+    from ..simulation import TimeResponse
+
+    t = np.arange(0.0, duration + 1e-9, 1e-3)
+    x = np.zeros((len(t), 2 * N_DOF))
+    w = 2 * np.pi * freq
+    for b, ph in (("t", 0.5), ("w1", 0.0), ("w2", 1.2)):
+        x[:, DOF_NAMES.index(f"Y_{b}")] = amplitude * np.sin(w * t + ph)
+        x[:, DOF_NAMES.index(f"psi_{b}")] = amplitude * w / speed_m_s * np.cos(w * t + ph)
+    return TimeResponse(t, x, speed_m_s, 1e-3, "synthetic")
+
+
+def benchmark(width: int = 640, height: int = 360, frames: int = 150, camera: str = "chase", fps: float = 30,
+              high_quality: bool = False, encode: bool = True) -> dict:
+    """Rendered frames per second at ``width x height``.
+
+    Renders a hunting-like motion (no simulation) and reports, in frames/s:
+    ``render_fps`` (pose, ``mj_forward`` and render only), ``frame_fps``
+    (with the overlay) and, if ``encode``, ``video_fps`` (everything, with
+    H.264 encoding into a temporary mp4, as :func:`render_response` does).
+
+    Returns
+    -------
+    dict
+        ``backend``, ``width``, ``height``, ``frames``, ``camera``,
+        ``high_quality`` and the rates above.
+    """
+    camera, _, width, height, fps, _ = check_render_options(camera, 20, width, height, fps, Path(tempfile.gettempdir()) / "bench.mp4")
+    frames = _positive("frames", frames, "frames", integer=True)
+    backend = ensure_gl_backend()
+    resp = _synthetic_response((frames + 0.5) / fps)
+    pipe = _Pipeline(resp, None, camera, 20.0, width, height, fps, high_quality)
+    out = {"backend": backend or "platform default", "width": width, "height": height, "frames": frames,
+           "camera": camera, "high_quality": bool(high_quality)}
+    try:
+        pipe.render(0)  # warm up (shader compilation)
+        t0 = time.perf_counter()
+        for i in range(frames):
+            pipe.render(i)
+        out["render_fps"] = frames / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for i in range(frames):
+            pipe.frame(i)
+        out["frame_fps"] = frames / (time.perf_counter() - t0)
+        if encode:
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                with video_writer(Path(tmp) / "bench.mp4", width, height, fps) as add:
+                    for i in range(frames):
+                        add(pipe.frame(i))
+                out["video_fps"] = frames / (time.perf_counter() - t0)
+    finally:
+        pipe.close()
+    return out

@@ -1,0 +1,38 @@
+"""Wheel-rail contact: creepages, creep laws, support and flange forces.
+
+Both engines (the reference state-space model and the MuJoCo twin) call
+:func:`wheelset_forces`; a new creep law only has to implement
+:class:`CreepLaw`.
+"""
+
+from .contact import (
+    LINEAR_KALKER,
+    SIDES,
+    ContactForces,
+    Creepages,
+    CreepLaw,
+    LinearKalker,
+    clearance_force,
+    creep_generalised,
+    creepages,
+    flange_force,
+    gyroscopic_generalised,
+    normal_generalised,
+    wheelset_forces,
+)
+
+__all__ = [
+    "LINEAR_KALKER",
+    "SIDES",
+    "ContactForces",
+    "Creepages",
+    "CreepLaw",
+    "LinearKalker",
+    "clearance_force",
+    "creep_generalised",
+    "creepages",
+    "flange_force",
+    "gyroscopic_generalised",
+    "normal_generalised",
+    "wheelset_forces",
+]

@@ -1,0 +1,249 @@
+"""Wheel-rail forces on one wheelset: the single module both engines call.
+
+Everything the rails do to a wheelset is computed here from the wheelset's
+state ``q = (Y, psi, Z, phi)``, its rates ``qd`` and the forward speed ``V``:
+
+1. contact kinematics: creepages of the two contacts (:func:`creepages`);
+2. a creep law turning creepages into contact forces (:class:`LinearKalker`;
+   a nonlinear law only has to provide the same ``forces`` method);
+3. the map of contact forces to generalised forces (:func:`creep_generalised`);
+4. normal (support) forces of the track under each wheel, with the preload
+   (gravitational) stiffness of the coned wheels (:func:`normal_generalised`);
+5. the gyroscopic moments of the rolling axle (:func:`gyroscopic_generalised`);
+6. the flange force of eq. (15) (:func:`flange_force`).
+
+Conventions: x forward, y to the left, z up; yaw ``psi`` about z, roll
+``phi`` about x (left side up is positive). Wheel ``c`` has side sign
+``sigma = -1`` (right, at y = -a) or ``+1`` (left, at y = +a); its contact
+point sits at ``(0, sigma a, -r_0)`` from the wheelset centre. The functions
+use plain arithmetic (the flange force branches on the type), so they accept
+Python floats (fast scalar path, used inside the MuJoCo callback) and NumPy
+arrays of any shape (batched path).
+Derivations: docs/model.md.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, NamedTuple, Protocol
+
+import numpy as np
+
+__all__ = [
+    "SIDES",
+    "Creepages",
+    "ContactForces",
+    "CreepLaw",
+    "LinearKalker",
+    "LINEAR_KALKER",
+    "creepages",
+    "creep_generalised",
+    "normal_generalised",
+    "gyroscopic_generalised",
+    "flange_force",
+    "clearance_force",
+    "wheelset_forces",
+]
+
+#: Side signs of the two wheels: right (y = -a), left (y = +a).
+SIDES = (-1.0, 1.0)
+
+
+class Creepages(NamedTuple):
+    """Creepages of the right and left contacts [-] (spin in [1/m])."""
+
+    xi_x: tuple[Any, Any]
+    xi_y: tuple[Any, Any]
+    xi_sp: tuple[Any, Any]
+
+
+class ContactForces(NamedTuple):
+    """Creep forces on the wheel at each contact: F_x, F_y [N], spin moment M_z [N m]."""
+
+    F_x: tuple[Any, Any]
+    F_y: tuple[Any, Any]
+    M_z: tuple[Any, Any]
+
+
+class CreepLaw(Protocol):
+    """What a creep law provides: contact forces from creepages."""
+
+    def forces(self, xi: Creepages, p: Mapping[str, Any]) -> ContactForces:  # pragma: no cover
+        ...
+
+
+class LinearKalker:
+    """Kalker's linear creep theory (the paper's creep law).
+
+    ``F_x = -f_33 xi_x``, ``F_y = -f_11 xi_y - f_12 xi_sp``,
+    ``M_z = f_12 xi_y - f_22 xi_sp`` at each wheel, with the coefficients of
+    one wheel from the parameter set.
+    """
+
+    name = "linear-kalker"
+
+    def forces(self, xi: Creepages, p: Mapping[str, Any]) -> ContactForces:
+        f11, f12, f22, f33 = p["f_11"], p["f_12"], p["f_22"], p["f_33"]
+        F_x = tuple(-f33 * x for x in xi.xi_x)
+        F_y = tuple(-f11 * y - f12 * s for y, s in zip(xi.xi_y, xi.xi_sp))
+        M_z = tuple(f12 * y - f22 * s for y, s in zip(xi.xi_y, xi.xi_sp))
+        return ContactForces(F_x, F_y, M_z)  # type: ignore[arg-type]
+
+
+LINEAR_KALKER = LinearKalker()
+
+
+def creepages(q, qd, V, p: Mapping[str, Any]) -> Creepages:
+    """Creepages of the two contacts of one wheelset.
+
+    Parameters
+    ----------
+    q : sequence of 4
+        ``(Y [m], psi [rad], Z [m], phi [rad])`` of the wheelset.
+    qd : sequence of 4
+        Their rates ``[m/s, rad/s, m/s, rad/s]``.
+    V : float or array
+        Forward speed [m/s], > 0.
+    p : mapping
+        Parameters ``a, r_0, conicity``.
+
+    Returns
+    -------
+    Creepages
+        Per wheel (right, left): longitudinal
+        ``xi_x = -sigma (lambda Y / r_0 + a psi_dot / V)``, lateral
+        ``xi_y = (Y_dot + r_0 phi_dot) / V - psi`` and spin
+        ``xi_sp = psi_dot / V`` (the steady spin ``-+lambda/r_0`` of the two
+        coned wheels cancels in the linear model and is left out).
+        These are the creepages behind eqs. (5), (6) and (8).
+    """
+    Y, psi, _Z, _phi = q
+    Yd, psid, _Zd, phid = qd
+    a, r0, lam = p["a"], p["r_0"], p["conicity"]
+    # rolling-radius difference and yaw rate give longitudinal creep, eq. (6)
+    lon = lam * Y / r0 + a * psid / V
+    # lateral creep: sliding velocity of the contact point over V, eq. (5)
+    lat = (Yd + r0 * phid) / V - psi
+    spin = psid / V
+    return Creepages((lon, -lon), (lat, lat), (spin, spin))
+
+
+def creep_generalised(F: ContactForces, p: Mapping[str, Any]):
+    """Generalised forces ``(Q_Y, Q_psi, Q_Z, Q_phi)`` of the creep forces.
+
+    The lateral creep force of wheel ``sigma`` acts in the contact plane,
+    inclined by the cone angle: direction ``(0, 1, sigma lambda)``. Its
+    vertical part gives ``Q_Z`` and, with the lever ``r_0`` of its lateral
+    part, the roll moment ``(r_0 + a lambda) F_y`` of eq. (8). The
+    longitudinal forces give the yaw moment ``-sigma a F_x``, eq. (6).
+    """
+    a, r0, lam = p["a"], p["r_0"], p["conicity"]
+    (FxR, FxL), (FyR, FyL), (MzR, MzL) = F
+    Q_Y = FyR + FyL
+    Q_psi = a * (FxR - FxL) + MzR + MzL
+    Q_Z = lam * (FyL - FyR)
+    Q_phi = (r0 + a * lam) * Q_Y
+    return Q_Y, Q_psi, Q_Z, Q_phi
+
+
+def normal_generalised(q, qd, p: Mapping[str, Any]):
+    """Generalised forces of the track's vertical support, with preload terms.
+
+    Each wheel rests on a vertical spring-damper ``K_tz, C_tz``. Its
+    compression, to first order, is
+    ``p_c = -Z - sigma a phi + sigma lambda (Y + r_0 phi)`` (the coned wheel
+    rides up by ``lambda`` times its lateral shift at the contact). The
+    preload ``W/2`` per wheel acting through the second-order part of the
+    contact geometry gives the gravitational stiffness: ``-W phi`` on the
+    lateral motion (eq. (5)), ``+a lambda W psi`` on yaw (eq. (6)), and, by
+    reciprocity and the same geometry, ``-W Y - W (r_0 - a lambda) phi`` on
+    roll. Terms of order ``lambda^2`` relative to these are dropped, as the
+    paper drops them.
+    """
+    Y, psi, Z, phi = q
+    Yd, _psid, Zd, phid = qd
+    a, r0, lam = p["a"], p["r_0"], p["conicity"]
+    K, C, W = p["K_tz"], p["C_tz"], p["W"]
+    arm = a - lam * r0
+    Q_Y = 0.0
+    Q_Z = 0.0
+    Q_phi = 0.0
+    for s in SIDES:
+        comp = -Z - s * arm * phi + s * lam * Y
+        rate = -Zd - s * arm * phid + s * lam * Yd
+        N = K * comp + C * rate  # increment of the normal force of this wheel [N]
+        Q_Y = Q_Y - s * lam * N
+        Q_Z = Q_Z + N
+        Q_phi = Q_phi + s * arm * N
+    # preload (gravitational) stiffness, eqs. (5), (6) and the derived roll terms
+    Q_Y = Q_Y - W * phi
+    Q_psi = a * lam * W * psi
+    Q_phi = Q_phi - W * Y - W * (r0 - a * lam) * phi
+    return Q_Y, Q_psi, Q_Z, Q_phi
+
+
+def gyroscopic_generalised(qd, V, p: Mapping[str, Any]):
+    """Gyroscopic moments of the axle spinning at ``V / r_0``.
+
+    ``-I_wy V/r_0 phi_dot`` on yaw (eq. (6)) and ``+I_wy V/r_0 psi_dot`` on
+    roll (eq. (8)); they do no work (skew-symmetric).
+    """
+    _Yd, psid, _Zd, phid = qd
+    H = p["I_wy"] * V / p["r_0"]
+    return 0.0, -H * phid, 0.0, H * psid
+
+
+def flange_force(Y, p: Mapping[str, Any]):
+    """Flange contact force of eq. (15) [N], the force the rail takes.
+
+    ``K_rail (Y - delta)`` for ``Y > delta``, zero inside the clearance,
+    ``K_rail (Y + delta)`` for ``Y < -delta``, i.e. ``K_rail`` times the part
+    of ``Y`` outside ``[-delta, delta]``: ``K_rail Y - clearance_force(Y)``.
+    Floats take a scalar path. The wheelset feels ``-flange_force``.
+    """
+    d, k = p["delta"], p["K_rail"]
+    if isinstance(Y, float):
+        return k * (Y - d) if Y > d else (k * (Y + d) if Y < -d else 0.0)
+    return k * Y - clearance_force(Y, p)
+
+
+def clearance_force(Y, p: Mapping[str, Any]):
+    """``K_rail clip(Y, -delta, delta)`` [N]: what the clearance takes off a rail spring ``K_rail Y``.
+
+    Eq. (15) in Lur'e form: ``flange_force = K_rail Y - clearance_force``, a
+    linear spring (which the state matrix with flanges engaged holds) minus a
+    saturation; the batched right-hand side uses this form (fewer array
+    operations).
+    """
+    d, k = p["delta"], p["K_rail"]
+    return k * np.maximum(np.minimum(Y, d), -d)
+
+
+def wheelset_forces(q, qd, V, p: Mapping[str, Any], law: CreepLaw = LINEAR_KALKER, flange: bool = True):
+    """All wheel-rail generalised forces on one wheelset.
+
+    Parameters
+    ----------
+    q, qd : sequences of 4
+        ``(Y, psi, Z, phi)`` [m, rad, m, rad] and their rates.
+    V : float or array
+        Forward speed [m/s].
+    p : mapping
+        Parameter set.
+    law : CreepLaw
+        Creep law; default Kalker's linear theory.
+    flange : bool
+        Include the flange force of eq. (15).
+
+    Returns
+    -------
+    tuple of 4
+        ``(Q_Y [N], Q_psi [N m], Q_Z [N], Q_phi [N m])``.
+    """
+    xi = creepages(q, qd, V, p)
+    c = creep_generalised(law.forces(xi, p), p)
+    n = normal_generalised(q, qd, p)
+    g = gyroscopic_generalised(qd, V, p)
+    Q_Y = c[0] + n[0] + g[0]
+    if flange:
+        Q_Y = Q_Y - flange_force(q[0], p)
+    return Q_Y, c[1] + n[1] + g[1], c[2] + n[2] + g[2], c[3] + n[3] + g[3]

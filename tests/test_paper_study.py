@@ -1,0 +1,45 @@
+"""The paper's studies end to end (no videos here: tests/test_render.py covers rendering)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+import railhunt
+from railhunt.studies.paper import PAPER, render_markdown, run_paper_study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    return out, run_paper_study(out, videos=False, progress=False)
+
+
+def test_outputs_written(study):
+    out, s = study
+    for name in ["summary.json", "reproduction.md", "root_locus.png", "fig7_critical_speed_vs_conicity.png",
+                 "fig8_critical_speed_vs_inv_sqrt_conicity.png", "fig9_critical_speed_vs_rolling_radius.png",
+                 "lateral_vertical_paper_155kmh.png", "yaw_roll_paper_175kmh.png",
+                 "lateral_vertical_below_critical.png", "yaw_roll_above_critical.png"]:
+        assert (out / name).stat().st_size > 1000, name
+    assert json.loads((out / "summary.json").read_text())["critical_speed"] == s["critical_speed"]
+
+
+def test_summary_is_the_models_numbers(study, vcr):
+    _, s = study
+    assert s["critical_speed"]["critical_speed_m_s"] == pytest.approx(vcr, rel=1e-6)
+    assert s["paper"]["critical_speed_km_h"] == PAPER["critical_speed_km_h"] == 175.0
+    r = s["responses"]
+    assert r["below_critical"]["linear_stable"] and not r["above_critical"]["linear_stable"]
+    # the verdict on the 175 km/h claim follows from the numbers, whatever they are
+    v = s["verdicts"][0]
+    dev = abs(s["critical_speed"]["critical_speed_km_h"] - 175.0) / 175.0
+    assert v["verdict"] == ("reproduced" if dev < 0.05 else "not reproduced")
+
+
+def test_docs_reproduction_is_current(study):
+    """docs/reproduction.md is what the code writes now (regenerate: python scripts/make_docs.py)."""
+    _, s = study
+    assert (ROOT / "docs" / "reproduction.md").read_text() == render_markdown(s)
