@@ -9,7 +9,9 @@ the true-scale ``Y_w1`` trace at the bottom left.
 
 Run from the repository root::
 
-    python scripts/make_readme_gif.py [--out videos/hunting.gif]
+    python scripts/make_readme_gif.py [--out videos/hunting.gif] [--quick]
+
+``--quick`` (for the test suite) renders 2 s small and fast instead.
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ WIDTH, HEIGHT, FPS = 480, 270, 20  # GIF delays are whole centiseconds: 20 frame
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "videos" / "hunting.gif"))
+    ap.add_argument("--quick", action="store_true", help="2 s at 160x90, 10 frames/s, no shadows")
     args = ap.parse_args(argv)
+    duration, width, height, fps, hq = (2.0, 160, 90, 10, False) if args.quick else (DURATION, WIDTH, HEIGHT, FPS, True)
 
     from railhunt import render
     from railhunt.errors import RailhuntError
@@ -42,14 +46,14 @@ def main(argv=None) -> int:
         params = railhunt.load_params()
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         path = render.render_simulation(
-            params, SPEED_M_S, DURATION, engine="reference", initial=INITIAL, camera="chase",
-            width=WIDTH, height=HEIGHT, fps=FPS, out=args.out, high_quality=True,
+            params, SPEED_M_S, duration, engine="reference", initial=INITIAL, camera="chase",
+            width=width, height=height, fps=fps, out=args.out, high_quality=hq,
         )
     except RailhuntError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     size = path.stat().st_size
-    print(f"wrote {path} ({size / 1e6:.2f} MB, {WIDTH}x{HEIGHT}, {FPS} frames/s, {DURATION:g} s)")
+    print(f"wrote {path} ({size / 1e6:.2f} MB, {width}x{height}, {fps} frames/s, {duration:g} s)")
     if size >= MAX_BYTES:
         print(f"error: {path} is {size / 1e6:.2f} MB, over the {MAX_BYTES / 1e6:g} MB limit", file=sys.stderr)
         return 1

@@ -10,7 +10,6 @@ pytest.importorskip("mujoco")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.slow
 def test_crossval_doc_is_current():
     mod = runpy.run_path(str(ROOT / "scripts" / "make_crossval_doc.py"), run_name="not_main")
     text = (ROOT / "docs" / "crossval.md").read_text()

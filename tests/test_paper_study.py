@@ -43,3 +43,12 @@ def test_docs_reproduction_is_current(study):
     """docs/reproduction.md is what the code writes now (regenerate: python scripts/make_docs.py)."""
     _, s = study
     assert (ROOT / "docs" / "reproduction.md").read_text() == render_markdown(s)
+
+
+@pytest.mark.slow
+def test_paper_with_videos(tmp_path):
+    """The README's main job, videos included (about a minute)."""
+    s = run_paper_study(tmp_path, progress=False)
+    assert "skipped" not in s["videos"]
+    for tag in ("below_critical", "above_critical"):
+        assert (tmp_path / s["videos"][tag]).stat().st_size > 10_000

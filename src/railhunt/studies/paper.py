@@ -452,20 +452,25 @@ def _videos(p: ParameterSet, responses: dict[str, Any], out: Path, say) -> dict[
     from ..errors import RailhuntError
 
     try:
-        from ..render import ensure_gl_backend, render_response
+        from ..render import default_exaggeration, ensure_gl_backend, render_response
 
         ensure_gl_backend()
     except (ImportError, RailhuntError) as exc:
         say(f"videos skipped: {exc}")
         return {"skipped": str(exc)}
-    vids = {}
+    vids: dict[str, Any] = {}
     T = STUDY["video_duration_s"]
+    clips = {}
     for tag in ("below_critical", "above_critical"):
         r: TimeResponse = responses[tag]["response"]
         keep = r.t <= T + 1e-12
-        clip = TimeResponse(r.t[keep], r.states[keep], r.speed_m_s, r.dt, r.engine, r.info)
+        clips[tag] = TimeResponse(r.t[keep], r.states[keep], r.speed_m_s, r.dt, r.engine, r.info)
+    # one exaggeration factor for both, chosen for the hunting run, so that they compare
+    factor = default_exaggeration(clips["above_critical"])
+    for tag, clip in clips.items():
         path = out / f"hunting_{tag}.mp4"
-        say(f"video {path.name}")
-        render_response(clip, path, params=p, progress=False)
+        say(f"video {path.name} (lateral and yaw motion x{factor:g})")
+        render_response(clip, path, params=p, exaggerate=factor, progress=False)
         vids[tag] = path.name
+    vids["exaggeration"] = factor
     return vids
