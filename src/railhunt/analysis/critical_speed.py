@@ -81,6 +81,7 @@ class CriticalSpeed:
             "frequency_hz": self.frequency_hz,
             "wavelength_m": self.wavelength_m,
             "dominant_dofs": None if self.mode is None else self.mode.dominant_dofs,
+            "mode_shape": None if self.mode is None else self.mode.shape_table(),
             "speed_range_m_s": list(self.speed_range),
             "evaluations": self.evaluations,
         }

@@ -71,6 +71,13 @@ class Mode:
         items = sorted(self.energy.items(), key=lambda kv: -kv[1])
         return [k for k, v in items if v >= 0.10] or [items[0][0]]
 
+    def shape_table(self) -> dict[str, dict[str, float]]:
+        """Mode shape per DOF: amplitude relative to the dominant DOF [m/m, rad/m, ...], phase [deg], energy share."""
+        return {
+            n: {"amplitude": float(abs(v)), "phase_deg": float(np.degrees(np.angle(v))), "energy": self.energy[n]}
+            for n, v in zip(DOF_NAMES, self.shape)
+        }
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "real": self.real,
