@@ -107,7 +107,6 @@ def test_klingel_kinematic_frequency(params):
     assert np.abs(near.real).max() < 0.05 * omega  # neutral: neither damped nor growing much
 
 
-@pytest.mark.slow
 def test_bracketing_grid_misses_no_crossing_over_a_design_grid(params):
     """Over a conicity x rolling-radius grid, the 24-point bracketing finds the same first crossing as a
     fine 600-point scan (no narrow instability window hides between grid points)."""
