@@ -164,7 +164,7 @@ class BatchResponse:
 
 
 def _prepare(system, speed_m_s, duration, dt):
-    model = system if isinstance(system, TruckModel) else TruckModel(system)
+    model = TruckModel.of(system)
     V = _positive("speed", speed_m_s, "m/s")
     T = _positive("duration", duration, "s")
     h = _positive("dt", dt, "s")

@@ -127,7 +127,7 @@ def critical_speed(
     -------
     CriticalSpeed
     """
-    model = system if isinstance(system, TruckModel) else TruckModel(system)
+    model = TruckModel.of(system)
     lo, hi = _check_range(speed_range)
     grid = np.geomspace(lo, hi, grid_points)
     count = 0
@@ -189,7 +189,7 @@ def critical_speeds(
     -------
     ndarray, shape (n,)
     """
-    models = [s if isinstance(s, TruckModel) else TruckModel(s) for s in systems]
+    models = [TruckModel.of(s) for s in systems]
     lo, hi = _check_range(speed_range)
     A0, Ai, Al = _stacked_parts(models)
     n = len(models)

@@ -141,10 +141,6 @@ class ModalAnalysis:
         return ax
 
 
-def _model(system: TruckModel | ParameterSet | None) -> TruckModel:
-    return system if isinstance(system, TruckModel) else TruckModel(system)
-
-
 def modes(system: TruckModel | ParameterSet | None, speed_m_s: float) -> ModalAnalysis:
     """Modes of the linearised truck at one speed.
 
@@ -165,7 +161,7 @@ def modes(system: TruckModel | ParameterSet | None, speed_m_s: float) -> ModalAn
 
     if not np.isfinite(speed_m_s) or speed_m_s <= 0:
         raise RailhuntError(f"speed = {speed_m_s!r} m/s: must be > 0")
-    model = _model(system)
+    model = TruckModel.of(system)
     w, vecs = np.linalg.eig(model.state_matrix(speed_m_s))
     mdiag = np.diag(model.M)
     out: list[Mode] = []

@@ -182,7 +182,7 @@ class RootLocus:
 
 def root_locus(params: ParameterSet | TruckModel | None, speeds_m_s: Sequence[float]) -> RootLocus:
     """Eigenvalues of ``A(V)`` for each speed [m/s] (one stacked eigenvalue call)."""
-    model = params if isinstance(params, TruckModel) else TruckModel(params)
+    model = TruckModel.of(params)
     V = np.asarray(speeds_m_s, float)
     if V.ndim != 1 or V.size == 0 or not np.all(np.isfinite(V)) or np.any(V <= 0):
         raise RailhuntError("root locus speeds must be finite and > 0 m/s")

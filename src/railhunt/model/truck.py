@@ -152,6 +152,11 @@ class TruckModel:
             self.B_flange[n + i, j] = -1.0 / self.M[i, i]
         self._inv_mw = 1.0 / p["m_w"]
 
+    @classmethod
+    def of(cls, system: "TruckModel | ParameterSet | None") -> "TruckModel":
+        """``system`` itself if it is a model, else the model of that parameter set (None: default set)."""
+        return system if isinstance(system, cls) else cls(system)
+
     # ------------------------------------------------------------------ linear
     def state_matrix(self, V: float) -> np.ndarray:
         """State matrix ``A(V)`` (24 x 24) of the linearised system [1/s, 1/s^2]."""
