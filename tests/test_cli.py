@@ -103,3 +103,19 @@ def test_malformed_toml_via_console_script(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and "not valid TOML" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_mujoco_engine_refuses_unstable_step(tmp_path, capsys):
+    out = tmp_path / "mj.csv"
+    assert main(["simulate", "--engine", "mujoco", "--speed-kmh", "3.6", "--duration", "1", "--dt", "0.01",
+                 "--out", str(out)]) == 2
+    assert "stability limit" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_mujoco_engine_same_csv_columns(tmp_path):
+    out = tmp_path / "mj.csv"
+    assert main(["simulate", "--engine", "mujoco", "--speed-kmh", "60", "--duration", "0.2",
+                 "--initial", "Y_w1=0.001", "--out", str(out)]) == 0
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == COLUMNS and len(rows) == 202

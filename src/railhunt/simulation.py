@@ -227,6 +227,9 @@ def simulate(
     if engine == "mujoco":
         from .mujoco_twin import simulate_mujoco
 
+        if engine_options.get("integrator", "rk4") == "rk4":
+            _check_step(model, V, h)  # the same system and method: the same stability limit
+
         return simulate_mujoco(model.params, V, T, h, x0, record_every=record_every, **engine_options)
     if engine_options:
         raise RailhuntError(f"options {sorted(engine_options)} are not used by the reference engine")
