@@ -11,6 +11,12 @@ Quick start
 >>> railhunt.critical_speed(p).speed_km_h            # doctest: +SKIP
 >>> r = railhunt.simulate(p, speed_m_s=30.0, duration=5.0, initial={"Y_w1": 0.003})
 >>> r.plot()                                           # doctest: +SKIP
+>>> railhunt.run_paper_study("results")                # doctest: +SKIP  (= railhunt paper --out results)
+
+The MuJoCo twin (:mod:`railhunt.mujoco_twin`: ``simulate_mujoco``,
+``critical_speed_mujoco``, ``crossval``) and the renderer
+(:mod:`railhunt.render`: ``render_simulation``) are imported on demand, so
+``import railhunt`` does not import mujoco.
 
 Layout: :mod:`railhunt.parameters` (Table B-1 with units) ->
 :mod:`railhunt.model` (equations of motion) -> :mod:`railhunt.wheel_rail`
@@ -26,6 +32,7 @@ from .model import DOF_NAMES, STATE_NAMES, TruckModel
 from .parameters import ParameterSet, available_sets
 from .parameters import load as load_params
 from .simulation import TimeResponse, simulate, simulate_batch
+from .studies.paper import run_paper_study
 
 __version__ = "0.1.0"
 
@@ -44,6 +51,7 @@ __all__ = [
     "load_params",
     "modes",
     "root_locus",
+    "run_paper_study",
     "sensitivities",
     "simulate",
     "simulate_batch",
