@@ -15,7 +15,7 @@ import numpy as np
 from ..model import DOF_NAMES, N_DOF, TruckModel
 from ..parameters import ParameterSet
 
-__all__ = ["Mode", "ModalAnalysis", "modes", "energy_fractions"]
+__all__ = ["Mode", "ModalAnalysis", "modes", "modal_analysis", "energy_fractions"]
 
 
 def energy_fractions(eigenvalue: complex, vector: np.ndarray, mass_diag: np.ndarray) -> np.ndarray:
@@ -162,8 +162,25 @@ def modes(system: TruckModel | ParameterSet | None, speed_m_s: float) -> ModalAn
     if not np.isfinite(speed_m_s) or speed_m_s <= 0:
         raise RailhuntError(f"speed = {speed_m_s!r} m/s: must be > 0")
     model = TruckModel.of(system)
-    w, vecs = np.linalg.eig(model.state_matrix(speed_m_s))
-    mdiag = np.diag(model.M)
+    return modal_analysis(model.state_matrix(speed_m_s), np.diag(model.M), speed_m_s)
+
+
+def modal_analysis(A: np.ndarray, mass_diag: np.ndarray, speed_m_s: float) -> ModalAnalysis:
+    """Modes of a state matrix ``A`` (24 x 24, coordinates then rates) at one speed.
+
+    Shared by :func:`modes` and the MuJoCo twin's own linearisation.
+
+    Parameters
+    ----------
+    A : ndarray, (24, 24)
+        State matrix [1/s, 1/s^2].
+    mass_diag : ndarray, (12,)
+        Diagonal of the mass matrix [kg, kg m^2], for the energy shares.
+    speed_m_s : float
+        The speed it belongs to [m/s].
+    """
+    w, vecs = np.linalg.eig(A)
+    mdiag = np.asarray(mass_diag, float)
     out: list[Mode] = []
     for k in np.argsort(-w.real, kind="stable"):
         lam = complex(w[k])

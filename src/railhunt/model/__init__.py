@@ -9,6 +9,7 @@ from .geometry import (
     SpringElement,
     body_origin,
     dof_index,
+    elongation_jacobian,
     point_jacobian,
     spring_elements,
 )
@@ -25,6 +26,7 @@ __all__ = [
     "TruckModel",
     "body_origin",
     "dof_index",
+    "elongation_jacobian",
     "mass_matrix",
     "point_jacobian",
     "spring_elements",

@@ -27,6 +27,7 @@ __all__ = [
     "body_origin",
     "spring_elements",
     "point_jacobian",
+    "elongation_jacobian",
     "dof_index",
 ]
 
@@ -146,3 +147,11 @@ def point_jacobian(body: str, point, axis: int, p: Mapping[str, float]) -> np.nd
         g[iZ] = 1.0
         g[iphi] = r[1]
     return g
+
+
+def elongation_jacobian(e: SpringElement, p: Mapping[str, float]) -> np.ndarray:
+    """Row ``g`` with elongation ``g . q`` of a spring element (its lever arms at q = 0).
+
+    ``g = g_b - g_a``, the relative displacement of its two ends along its axis.
+    """
+    return point_jacobian(e.body_b, e.point, e.axis, p) - point_jacobian(e.body_a, e.point, e.axis, p)

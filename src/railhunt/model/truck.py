@@ -23,7 +23,7 @@ import numpy as np
 
 from ..parameters import ParameterSet, load
 from ..wheel_rail import LINEAR_KALKER, CreepLaw, clearance_force, flange_force, wheelset_forces
-from .geometry import N_DOF, STATE_NAMES, DOF_NAMES, point_jacobian, spring_elements
+from .geometry import N_DOF, STATE_NAMES, DOF_NAMES, elongation_jacobian, spring_elements
 
 __all__ = ["TruckModel", "mass_matrix", "suspension_matrices", "wheel_rail_matrices", "FLANGE_DOFS"]
 
@@ -49,7 +49,7 @@ def suspension_matrices(p: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]
     K = np.zeros((N_DOF, N_DOF))
     C = np.zeros((N_DOF, N_DOF))
     for e in spring_elements(p):
-        g = point_jacobian(e.body_b, e.point, e.axis, p) - point_jacobian(e.body_a, e.point, e.axis, p)
+        g = elongation_jacobian(e, p)
         gg = np.outer(g, g)
         K += p[e.stiffness_key] * gg
         C += p[e.damping_key] * gg

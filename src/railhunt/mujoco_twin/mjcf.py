@@ -26,7 +26,6 @@ This module does not import mujoco.
 from __future__ import annotations
 
 from typing import Mapping
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -37,6 +36,7 @@ __all__ = [
     "BODY_NAMES",
     "GROUND",
     "site_positions",
+    "body_inertia",
     "visual_geoms",
     "truck_mjcf",
 ]
@@ -107,6 +107,15 @@ def visual_geoms(p: Mapping[str, float]):
     return g
 
 
+def body_inertia(b: str, p: Mapping[str, float]) -> tuple[float, tuple[float, float, float]]:
+    """Mass [kg] and principal inertias (x, y, z) [kg m^2] of body ``b`` ("t", "w1", "w2")."""
+    if b == "t":
+        # I_ty is not in Table B-1 and the truck has no pitch DOF: I_ty = I_tx (any value
+        # satisfying the triangle inequality gives the same dynamics).
+        return p["m_t"], (p["I_tx"], p["I_tx"], p["I_tz"])
+    return p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])
+
+
 def _v(x) -> str:
     return " ".join(repr(float(c)) if not float(c).is_integer() else str(int(c)) if abs(c) < 1e15 else repr(float(c)) for c in x)
 
@@ -115,13 +124,6 @@ def truck_mjcf(p: Mapping[str, float], separation: float = TENDON_SEPARATION, na
     """MJCF text of the truck for parameter set ``p`` (what models/truck/truck.xml holds)."""
     sites = site_positions(p, separation)
     geoms = visual_geoms(p)
-    inertia = {
-        # I_ty is not in Table B-1 and no pitch DOF exists: set equal to I_tx (any value
-        # satisfying the triangle inequality gives the same dynamics).
-        "t": (p["m_t"], (p["I_tx"], p["I_tx"], p["I_tz"])),
-        "w1": (p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])),
-        "w2": (p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])),
-    }
     L = []
     w = L.append
     w(f'<mujoco model="{name}">')
@@ -132,7 +134,7 @@ def truck_mjcf(p: Mapping[str, float], separation: float = TENDON_SEPARATION, na
     w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
     w("  <!-- Perturbation model about the loaded equilibrium: preloads are balanced, so gravity is off.\n"
       "       Geoms are visual only (no contacts): the rails act through the wheel-rail callback. -->")
-    w(f'  <option timestep="0.001" integrator="RK4" gravity="0 0 0">')
+    w('  <option timestep="0.001" integrator="RK4" gravity="0 0 0">')
     w('    <flag contact="disable"/>')
     w("  </option>")
     w("  <default>")
@@ -151,8 +153,8 @@ def truck_mjcf(p: Mapping[str, float], separation: float = TENDON_SEPARATION, na
             w(f'    <site name="{s_name}" pos="{_v(pos)}"/>')
     for b in BODIES:
         bn = BODY_NAMES[b]
-        m, I = inertia[b]
-        w(f'    <!-- flat topology: every body is a child of the world, so the mass matrix stays diagonal -->')
+        m, I = body_inertia(b, p)
+        w('    <!-- flat topology: every body is a child of the world, so the mass matrix stays diagonal -->')
         w(f'    <body name="{bn}" pos="{_v(body_origin(b, p))}">')
         w(f'      <inertial pos="0 0 0" mass="{_v([m])}" diaginertia="{_v(I)}"/>')
         for d in DOFS_PER_BODY:

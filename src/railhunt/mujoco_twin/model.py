@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import RailhuntError
 from ..model.geometry import BODIES, body_origin, spring_elements
 from ..parameters import ParameterSet, load
-from .mjcf import BODY_NAMES, TENDON_SEPARATION, site_positions, visual_geoms
+from .mjcf import BODY_NAMES, TENDON_SEPARATION, body_inertia, site_positions, visual_geoms
 
 __all__ = ["MODEL_DIR", "TRUCK_XML", "SCENE_XML", "INTEGRATORS", "build_spec", "build_model", "params_from_model"]
 
@@ -35,13 +35,6 @@ INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
 VARIANTS = ("geometric", "linear")
-
-
-def _inertia(b: str, p: Mapping[str, float]):
-    if b == "t":
-        # I_ty is not in Table B-1 and the truck has no pitch DOF; I_ty = I_tx.
-        return p["m_t"], (p["I_tx"], p["I_tx"], p["I_tz"])
-    return p["m_w"], (p["I_wx"], p["I_wy"], p["I_wz"])
 
 
 def build_spec(
@@ -94,7 +87,7 @@ def build_spec(
     for b in BODIES:
         body = spec.body(BODY_NAMES[b])
         body.pos = body_origin(b, p)
-        mass, inertia = _inertia(b, p)
+        mass, inertia = body_inertia(b, p)
         body.mass = mass
         body.inertia = inertia
         body.ipos = (0.0, 0.0, 0.0)
@@ -118,13 +111,13 @@ def build_spec(
 
 def _make_linear(spec: mujoco.MjSpec, p: Mapping[str, float]) -> None:
     """Replace every spatial tendon by a fixed tendon with its q = 0 lever arms."""
-    from ..model.geometry import DOF_NAMES, point_jacobian
+    from ..model.geometry import DOF_NAMES, elongation_jacobian
 
     for e in spring_elements(p):
         old = spec.tendon(e.name)
         k, c = old.stiffness[0], old.damping[0]
         spec.delete(old)
-        g = point_jacobian(e.body_b, e.point, e.axis, p) - point_jacobian(e.body_a, e.point, e.axis, p)
+        g = elongation_jacobian(e, p)
         t = spec.add_tendon()
         t.name = e.name
         t.stiffness = [k, 0.0, 0.0]

@@ -10,9 +10,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..analysis import DEFAULT_SPEED_RANGE, CriticalSpeed, Mode
-from ..analysis.modes import energy_fractions
+from ..analysis.modes import modal_analysis
 from ..errors import RailhuntError, StabilityError
-from ..model import DOF_NAMES, N_DOF
+from ..model import N_DOF
 from ..parameters import ParameterSet, load
 from ..simulation import TimeResponse
 from ..wheel_rail import LINEAR_KALKER, CreepLaw
@@ -203,18 +203,13 @@ def eigenvalues_mujoco(params: ParameterSet | None, speed_m_s: float, dt: float 
     return lam[np.argsort(-lam.real, kind="stable")]
 
 
-def _least_damped_mode(A: np.ndarray, m: mujoco.MjModel) -> Mode:
-    lam, vecs = np.linalg.eig(A)
-    k = int(np.argmax(np.where(lam.imag >= 0, lam.real, -np.inf)))
+def _least_damped_mode(A: np.ndarray, m: mujoco.MjModel, speed_m_s: float) -> Mode:
+    """Least-damped mode of MuJoCo's linearisation, energy shares from MuJoCo's mass matrix."""
     M = np.zeros((m.nv, m.nv))
     dd = mujoco.MjData(m)
     mujoco.mj_forward(m, dd)
     mujoco.mj_fullM(m, dd, M)
-    frac = energy_fractions(lam[k], vecs[:, k], np.diag(M))
-    shape = vecs[:N_DOF, k] / vecs[int(np.argmax(frac)), k]
-    mag = abs(lam[k])
-    return Mode(complex(lam[k]), abs(lam[k].imag) / (2 * np.pi), (-lam[k].real / mag) if mag else 0.0, shape,
-                {n: float(e) for n, e in zip(DOF_NAMES, frac)})
+    return modal_analysis(A, np.diag(M), speed_m_s).least_damped
 
 
 def critical_speed_mujoco(
@@ -252,7 +247,7 @@ def critical_speed_mujoco(
     for v in np.geomspace(lo, hi, grid_points):
         if g(v) >= 0.0:
             root = v if prev is None else brentq(g, prev, v, xtol=xtol * prev, rtol=4 * np.finfo(float).eps)
-            mode = _least_damped_mode(linearise_mujoco(p, root, dt=dt, model=m), m)
+            mode = _least_damped_mode(linearise_mujoco(p, root, dt=dt, model=m), m, root)
             return CriticalSpeed(float(root), mode.frequency_hz, mode, (lo, hi), count[0] + 1)
         prev = v
     return CriticalSpeed(None, None, None, (lo, hi), count[0])

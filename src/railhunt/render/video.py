@@ -15,7 +15,6 @@ Read mp4 files back with ``imageio_ffmpeg.read_frames``: ``mediapy.read_video``
 from __future__ import annotations
 
 import contextlib
-import os
 import sys
 import time
 from pathlib import Path
@@ -50,15 +49,6 @@ def video_writer(out, width: int, height: int, fps: float) -> Iterator:
     with atomic_path(out) as tmp:
         with mediapy.VideoWriter(tmp, shape=(int(height), int(width)), fps=float(fps), codec=codec) as w:
             yield w.add_image
-        _chmod_like_new_file(tmp)
-
-
-def _chmod_like_new_file(path) -> None:
-    """Give the temporary file (created 0600 by mkstemp) the mode a new file would get."""
-    umask = os.umask(0)
-    os.umask(umask)
-    with contextlib.suppress(OSError):
-        os.chmod(path, 0o666 & ~umask)
 
 
 class Progress:
