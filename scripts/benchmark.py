@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 import railhunt  # noqa: E402
 from railhunt.analysis import critical_speed, critical_speeds, max_real_part  # noqa: E402
-from railhunt.solvers import RK4, integrate_fixed, integrate_scipy  # noqa: E402
+from railhunt.solvers import integrate_fixed, integrate_scipy  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

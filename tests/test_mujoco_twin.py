@@ -19,8 +19,8 @@ mujoco = pytest.importorskip("mujoco")
 
 import railhunt  # noqa: E402
 from railhunt.errors import RailhuntError, StabilityError  # noqa: E402
-from railhunt.model import DOF_NAMES, TruckModel  # noqa: E402
-from railhunt.model.geometry import body_origin, spring_elements  # noqa: E402
+from railhunt.model import DOF_NAMES  # noqa: E402
+from railhunt.model.geometry import spring_elements  # noqa: E402
 from railhunt.model.truck import mass_matrix, suspension_matrices  # noqa: E402
 from railhunt.parameters import SPECS, load  # noqa: E402
 from railhunt.simulation import initial_state  # noqa: E402

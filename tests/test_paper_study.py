@@ -5,7 +5,6 @@ from pathlib import Path
 
 import pytest
 
-import railhunt
 from railhunt.studies.paper import PAPER, render_markdown, run_paper_study
 
 ROOT = Path(__file__).resolve().parents[1]

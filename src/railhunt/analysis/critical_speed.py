@@ -131,7 +131,7 @@ def critical_speed(
     lo, hi = _check_range(speed_range)
     grid = np.geomspace(lo, hi, grid_points)
     count = 0
-    prev_v, prev_g = None, None
+    prev_v = None
     for v in grid:
         g = max_real_part(model, v)
         count += 1
@@ -149,7 +149,7 @@ def critical_speed(
                 count += calls[0]
             m = modes(model, root).least_damped
             return CriticalSpeed(float(root), m.frequency_hz, m, (lo, hi), count + 1)
-        prev_v, prev_g = v, g
+        prev_v = v
     return CriticalSpeed(None, None, None, (lo, hi), count)
 
 
