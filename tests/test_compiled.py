@@ -70,6 +70,46 @@ def test_simulate_uses_the_compiled_path(model):
     assert np.abs(r.states - rn.states).max() <= 1e-12 * _scale(rn.states)
 
 
+@needs_numba
+@pytest.mark.parametrize("start", ["lateral", "vertical", "both"])
+def test_only_the_excited_blocks_are_integrated_and_the_rest_stays_at_rest(model, vcr, start):
+    """The kernel integrates the decoupled blocks that the start excites; the answer is the numpy path's
+    for a lateral start (18 states), a vertical one (6) and both (all 24)."""
+    from railhunt.solvers.compiled import active_states
+
+    V = 2.0 * vcr
+    names = model.state_names
+    x0 = np.zeros(24)
+    if start in ("lateral", "both"):
+        x0[names.index("Y_w1")] = 8e-3
+    if start in ("vertical", "both"):
+        x0[names.index("Z_t")] = 2e-3
+        x0[names.index("Zd_w2")] = 0.05
+    f_pos = np.asarray(model.flange_dofs)
+    act = active_states(model.state_matrix(V), f_pos, f_pos + 12, x0)
+    assert act.size == {"lateral": 18, "vertical": 6, "both": 24}[start]
+    _, y, _ = integrate_truck(model, V, x0, 1e-3, 2000, backend="numba")
+    _, yn = integrate_fixed(model.rhs_factory(V), x0, 1e-3, 2000)
+    assert np.abs(y - yn).max() <= 1e-12 * _scale(yn)
+    resting = np.setdiff1d(np.arange(24), act)
+    assert np.all(yn[:, resting] == 0.0) and np.all(y[:, resting] == 0.0)
+    moving = np.abs(yn).max(axis=0) > 0
+    assert moving[act[: act.size // 2]].all()  # every excited coordinate does move
+
+
+@needs_numba
+def test_a_batch_integrates_the_blocks_any_run_excites(model, vcr):
+    """One run starts laterally, another vertically: the batch integrates both blocks, each run as alone."""
+    V = 1.5 * vcr
+    X0 = np.zeros((2, 24))
+    X0[0, model.dof_index("Y_w1")] = 6e-3
+    X0[1, model.dof_index("Z_t")] = 2e-3
+    _, Y, _ = integrate_truck(model, V, X0, 1e-3, 1500, backend="numba")
+    _, Yn = integrate_fixed(model.rhs_factory(V), X0, 1e-3, 1500)
+    assert np.abs(Y - Yn).max() <= 1e-12 * _scale(Yn)
+    assert np.abs(Y[:, 1, model.dof_index("Z_t")]).max() > 0 and np.abs(Y[:, 0, model.dof_index("Y_w1")]).max() > 0
+
+
 def test_backend_names_are_checked():
     with pytest.raises(railhunt.RailhuntError, match="backend 'fortran'"):
         resolve_backend("fortran")

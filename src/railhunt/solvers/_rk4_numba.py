@@ -1,10 +1,23 @@
-"""numba kernel of :mod:`railhunt.solvers.compiled` (imported only when numba is there).
+"""numba kernels of :mod:`railhunt.solvers.compiled` (imported only when numba is there).
 
-One kernel serves single and batched runs: the states are held as
-``(n_state, n_runs)`` so that every operation runs over the runs in the
-innermost, contiguous loop (vectorised by the compiler), and the linear part
-is a sparse (CSR) product that skips the zeros of ``A`` (the identity block,
-the decoupled blocks).
+Both kernels integrate the second-order form ``x = [q; q']``,
+``x' = [q'; A_b x + B F(x)]``: the upper half of ``A`` is ``[0 I]`` and is
+copied, not multiplied, and only the lower rows ``A_b`` take a product. The
+caller passes only the *active* states (the decoupled blocks that are
+excited, see :func:`railhunt.solvers.compiled.active_states`) and a full-size
+output filled with zeros: the kernel writes the active rows of each record;
+a block that starts at rest and has no forcing stays exactly at zero.
+
+The RK4 stage sums are accumulated as the stages come, in the order of
+:func:`railhunt.solvers.rk_step` (``(((y + b1 k1) + b2 k2) + b2 k3) + b1 k4``),
+so only one stage derivative is held at a time; the results are those of
+the numpy path to rounding (in practice bit for bit).
+
+The batch holds the states as ``(n_state, n_runs)`` so that every operation
+runs over the runs in the innermost, contiguous loop (vectorised by the
+compiler), and the product is sparse (CSR): it skips the zeros of ``A_b``.
+The single run uses the dense transpose of ``A_b``: each term a contiguous
+column, vectorised over the state.
 """
 
 from __future__ import annotations
@@ -14,17 +27,22 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x, out):
-    """``out = A x + B F(x)``, with ``F`` the flange force of eq. (15) at each contact coordinate."""
+def _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x, out):
+    """``out = [x[nq:]; A_b x + B F(x)]`` for states ``x`` of shape (2 nq, n_runs); ``A_b`` in CSR."""
     n_state, n_runs = x.shape
-    for i in range(n_state):
+    nq = n_state // 2
+    for i in range(nq):
         for r in range(n_runs):
-            out[i, r] = 0.0
+            out[i, r] = x[nq + i, r]
+    for i in range(nq):
+        o = nq + i
+        for r in range(n_runs):
+            out[o, r] = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             a = data[p]
             j = indices[p]
             for r in range(n_runs):
-                out[i, r] += a * x[j, r]
+                out[o, r] += a * x[j, r]
     for c in range(f_pos.size):
         i = f_row[c]
         g = f_gain[c]
@@ -37,64 +55,70 @@ def _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x, out):
 
 
 @njit(cache=True, nogil=True)
-def rk4_csr_flange(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt, n_steps, record):
-    """Classical RK4 (Appendix A) of ``x' = A x + B F(x)`` for ``x0`` of shape (n_state, n_runs).
+def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt, n_steps, record, rows, out):
+    """Classical RK4 (Appendix A) of the active states ``x0`` (n_active, n_runs).
 
     ``record`` holds the step numbers to store (increasing, starting at 0);
-    returns an array (len(record), n_state, n_runs): each record a contiguous
-    copy of the state (the caller transposes the view).
+    ``rows`` the full-state index of each active state; ``out`` (len(record),
+    n_state, n_runs) receives the records in those rows (the others are left
+    as they are: zeros) and is returned.
     """
     n_state, n_runs = x0.shape
-    out = np.empty((record.size, n_state, n_runs))
     y = x0.copy()
-    k1 = np.empty_like(y)
-    k2 = np.empty_like(y)
-    k3 = np.empty_like(y)
-    k4 = np.empty_like(y)
+    k = np.empty_like(y)
     tmp = np.empty_like(y)
+    acc = np.empty_like(y)
     h2 = dt * 0.5
     b1 = dt * (1.0 / 6.0)
     b2 = dt * (2.0 / 6.0)
-    out[0] = y
+    for i in range(n_state):
+        for r in range(n_runs):
+            out[0, rows[i], r] = y[i, r]
     j = 1
     for n in range(1, n_steps + 1):
-        _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, y, k1)
+        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, y, k)
         for i in range(n_state):
             for r in range(n_runs):
-                tmp[i, r] = y[i, r] + h2 * k1[i, r]
-        _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k2)
+                tmp[i, r] = y[i, r] + h2 * k[i, r]
+                acc[i, r] = y[i, r] + b1 * k[i, r]
+        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
             for r in range(n_runs):
-                tmp[i, r] = y[i, r] + h2 * k2[i, r]
-        _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k3)
+                tmp[i, r] = y[i, r] + h2 * k[i, r]
+                acc[i, r] += b2 * k[i, r]
+        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
             for r in range(n_runs):
-                tmp[i, r] = y[i, r] + dt * k3[i, r]
-        _rhs(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k4)
-        # same order of additions as railhunt.solvers.rk_step
+                tmp[i, r] = y[i, r] + dt * k[i, r]
+                acc[i, r] += b2 * k[i, r]
+        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
             for r in range(n_runs):
-                y[i, r] = (((y[i, r] + b1 * k1[i, r]) + b2 * k2[i, r]) + b2 * k3[i, r]) + b1 * k4[i, r]
+                y[i, r] = acc[i, r] + b1 * k[i, r]
         if j < record.size and n == record[j]:
-            out[j] = y
+            for i in range(n_state):
+                for r in range(n_runs):
+                    out[j, rows[i], r] = y[i, r]
             j += 1
     return out
 
 
 @njit(cache=True, nogil=True)
-def _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, x, out):
-    """:func:`_rhs` for one state of shape (n_state,), with the dense transpose ``AT`` of ``A``.
+def _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, x, out):
+    """:func:`_rate_batch` for one state (2 nq,), with the dense transpose ``AbT`` (2 nq, nq) of ``A_b``.
 
-    ``out = sum_j x_j AT[j]``: each term a contiguous row, so the compiler
-    vectorises it (the same order of summation as the sparse form).
+    ``out[nq:] = sum_j x_j AbT[j]``: each term a contiguous row, so the
+    compiler vectorises it (the same order of summation as the sparse form).
     """
     n = x.size
-    for i in range(n):
-        out[i] = 0.0
+    nq = n // 2
+    for i in range(nq):
+        out[i] = x[nq + i]
+        out[nq + i] = 0.0
     for j in range(n):
         xj = x[j]
-        for i in range(n):
-            out[i] += AT[j, i] * xj
+        for i in range(nq):
+            out[nq + i] += AbT[j, i] * xj
     for c in range(f_pos.size):
         y = x[f_pos[c]]
         if y > delta:  # eq. (15)
@@ -104,36 +128,37 @@ def _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, x, out):
 
 
 @njit(cache=True, nogil=True)
-def rk4_dense_flange_single(AT, f_pos, f_row, f_gain, delta, k_rail, x0, dt, n_steps, record):
-    """:func:`rk4_csr_flange` for one state of shape (n_state,), ``AT`` the transpose of ``A``;
-    returns (len(record), n_state)."""
+def rk4_single(AbT, f_pos, f_row, f_gain, delta, k_rail, x0, dt, n_steps, record, rows, out):
+    """:func:`rk4_batch` for one state of shape (n_active,); ``out`` is (len(record), n_state)."""
     n_state = x0.size
-    out = np.empty((record.size, n_state))
     y = x0.copy()
-    k1 = np.empty_like(y)
-    k2 = np.empty_like(y)
-    k3 = np.empty_like(y)
-    k4 = np.empty_like(y)
+    k = np.empty_like(y)
     tmp = np.empty_like(y)
+    acc = np.empty_like(y)
     h2 = dt * 0.5
     b1 = dt * (1.0 / 6.0)
     b2 = dt * (2.0 / 6.0)
-    out[0] = y
+    for i in range(n_state):
+        out[0, rows[i]] = y[i]
     j = 1
     for n in range(1, n_steps + 1):
-        _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, y, k1)
+        _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, y, k)
         for i in range(n_state):
-            tmp[i] = y[i] + h2 * k1[i]
-        _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, tmp, k2)
+            tmp[i] = y[i] + h2 * k[i]
+            acc[i] = y[i] + b1 * k[i]
+        _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
-            tmp[i] = y[i] + h2 * k2[i]
-        _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, tmp, k3)
+            tmp[i] = y[i] + h2 * k[i]
+            acc[i] += b2 * k[i]
+        _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
-            tmp[i] = y[i] + dt * k3[i]
-        _rhs1(AT, f_pos, f_row, f_gain, delta, k_rail, tmp, k4)
+            tmp[i] = y[i] + dt * k[i]
+            acc[i] += b2 * k[i]
+        _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
         for i in range(n_state):
-            y[i] = (((y[i] + b1 * k1[i]) + b2 * k2[i]) + b2 * k3[i]) + b1 * k4[i]
+            y[i] = acc[i] + b1 * k[i]
         if j < record.size and n == record[j]:
-            out[j] = y
+            for i in range(n_state):
+                out[j, rows[i]] = y[i]
             j += 1
     return out

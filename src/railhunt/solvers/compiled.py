@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import RailhuntError
 from .runge_kutta import RK4, integrate_fixed
 
-__all__ = ["BACKENDS", "numba_available", "resolve_backend", "integrate_truck"]
+__all__ = ["BACKENDS", "numba_available", "resolve_backend", "integrate_truck", "active_states"]
 
 BACKENDS = ("auto", "numba", "numpy")
 _KERNEL: Any = None
@@ -38,13 +38,13 @@ def _kernel():
             _IMPORT_ERROR = "disabled by RAILHUNT_NUMBA=0"
         else:
             try:
-                from ._rk4_numba import rk4_csr_flange, rk4_dense_flange_single
+                from ._rk4_numba import rk4_batch, rk4_single
             except ImportError as exc:  # numba missing or broken: numpy fallback
                 _IMPORT_ERROR = f"numba not importable ({exc})"
             except RuntimeError as exc:  # e.g. no writable place for numba's on-disk cache
                 _IMPORT_ERROR = f"numba kernel unusable ({exc})"
             else:
-                _KERNEL = (rk4_dense_flange_single, rk4_csr_flange)
+                _KERNEL = (rk4_single, rk4_batch)
     return _KERNEL
 
 
@@ -80,16 +80,62 @@ def _csr(A: np.ndarray):
     return np.cumsum(indptr), cols.astype(np.int64), np.ascontiguousarray(A[rows, cols], float)
 
 
+def active_states(A: np.ndarray, f_pos: np.ndarray, f_row: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """States of the decoupled blocks of ``x' = A x + B F(x)`` that ``x0`` excites, positions first.
+
+    Two coordinates are in one block if ``A`` (or the flange term, from
+    ``f_pos`` to ``f_row``) links their positions or rates. A block whose
+    states are all zero in every run of ``x0`` stays exactly at zero: no
+    entry of ``A`` feeds it from outside, and ``F(0) = 0``. The result lists
+    the excited coordinates ``q`` in order, then their rates ``n_dof + q``,
+    so that the sub-system keeps the second-order form ``[q; q']``.
+
+    Parameters
+    ----------
+    A : ndarray, (2 n_dof, 2 n_dof)
+    f_pos, f_row : ndarray of int
+        State whose value sets each flange force, and the row it acts on.
+    x0 : ndarray, (2 n_dof,) or (n_runs, 2 n_dof)
+
+    Returns
+    -------
+    ndarray of int
+    """
+    d = A.shape[0] // 2
+    nz = A != 0
+    link = nz[:d, :d] | nz[:d, d:] | nz[d:, :d] | nz[d:, d:]
+    link[f_row % d, f_pos % d] = True
+    link |= link.T
+    x = np.abs(np.atleast_2d(x0)).max(axis=0)
+    reached = (x[:d] != 0) | (x[d:] != 0)
+    front = reached
+    while front.any():  # breadth-first from the excited coordinates through the couplings
+        front = link[front].any(axis=0) & ~reached
+        reached |= front
+    dofs = np.flatnonzero(reached)
+    return np.concatenate([dofs, dofs + d])
+
+
+def _second_order(A: np.ndarray) -> bool:
+    """True if ``A = [[0, I], [A_b]]`` (a state ``[q; q']``): the form the kernels integrate."""
+    d = A.shape[0] // 2
+    return bool(np.all(A[:d, :d] == 0) and np.array_equal(A[:d, d:], np.eye(d)))
+
+
 def integrate_truck(model, speed_m_s: float, x0: np.ndarray, dt: float, n_steps: int, record_every: int = 1,
                     backend: str = "auto") -> tuple[np.ndarray, np.ndarray, str]:
     """RK4 of a vehicle with flange contact: one state (2 n_dof,) or a batch (n_runs, 2 n_dof).
+
+    The compiled path integrates only the decoupled blocks that ``x0``
+    excites (:func:`active_states`; for a lateral start of the truck its 18
+    lateral states): the others stay exactly at zero, as on the numpy path.
 
     Parameters
     ----------
     model : VehicleModel
     speed_m_s : float
         Forward speed [m/s].
-    x0 : ndarray, (24,) or (n_runs, 24)
+    x0 : ndarray, (2 n_dof,) or (n_runs, 2 n_dof)
         Initial state(s).
     dt : float
         Step [s] (not checked here: see :func:`railhunt.simulation.safe_time_step`).
@@ -110,22 +156,34 @@ def integrate_truck(model, speed_m_s: float, x0: np.ndarray, dt: float, n_steps:
     if getattr(model, "bump_stops", ()):
         used = "numpy"  # the compiled kernel codes the flange only; bump stops go through the numpy path
     x0 = np.array(x0, dtype=float)
+    A = model.state_matrix(speed_m_s)
+    if used == "numba" and not _second_order(A):
+        used = "numpy"
     if used == "numpy":
         t, y = integrate_fixed(model.rhs_factory(speed_m_s), x0, dt, n_steps, tableau=RK4, record_every=record_every)
         return t, y, used
-    indptr, indices, data = _csr(model.state_matrix(speed_m_s))
     B = model.B_flange
     f_pos = np.asarray(model.flange_dofs, np.int64)
-    rows = np.array([int(np.flatnonzero(B[:, c])[0]) for c in range(B.shape[1])], np.int64)
-    gains = np.array([B[r, c] for c, r in enumerate(rows)], float)
+    f_row = np.array([int(np.flatnonzero(B[:, c])[0]) for c in range(B.shape[1])], np.int64)
+    gains = np.array([B[r, c] for c, r in enumerate(f_row)], float)
     record = _record_steps(n_steps, record_every)
+    act = active_states(A, f_pos, f_row, x0)
+    if act.size == 0:  # at rest: nothing moves
+        return dt * record.astype(float), np.zeros((record.size, *x0.shape)), used
+    where = np.full(A.shape[0], -1, np.int64)
+    where[act] = np.arange(act.size)
+    on = where[f_pos] >= 0  # the contacts of the excited blocks (a contact's row is in its position's block)
+    Ab = A[np.ix_(act[act.size // 2:], act)]  # the rows of the rates
     single, batch = _kernel()
     p = model.params
-    flange = (f_pos, rows, gains, float(p["delta"]), float(p["K_rail"]))
+    flange = (where[f_pos[on]], where[f_row[on]], gains[on], float(p["delta"]), float(p["K_rail"]))
     if x0.ndim == 1:  # one state: dense rows (vectorised over the state)
-        AT = np.ascontiguousarray(model.state_matrix(speed_m_s).T)
-        y = single(AT, *flange, x0.copy(), float(dt), int(n_steps), record)
-    else:  # a batch: states as (n_state, n_runs), sparse A, vectorised over the runs
-        y = batch(indptr, indices, data, *flange, np.ascontiguousarray(x0.T), float(dt), int(n_steps), record)
+        out = np.zeros((record.size, x0.size))
+        y = single(np.ascontiguousarray(Ab.T), *flange, x0[act], float(dt), int(n_steps), record, act, out)
+    else:  # a batch: states as (n_state, n_runs), sparse A_b, vectorised over the runs
+        indptr, indices, data = _csr(Ab)
+        out = np.zeros((record.size, x0.shape[1], x0.shape[0]))
+        y = batch(indptr, indices, data, *flange, np.ascontiguousarray(x0[:, act].T), float(dt), int(n_steps),
+                  record, act, out)
         y = y.transpose(0, 2, 1)  # (record, n_runs, n_state): a view of the kernel's contiguous records
     return dt * record.astype(float), y, used
