@@ -123,3 +123,65 @@ def test_sweep_uses_the_fast_path_and_agrees(params):
     res = railhunt.sweep("conicity", values, params)
     single = np.array([critical_speed(params.replace(conicity=v)).speed_m_s for v in values])
     np.testing.assert_allclose(res.critical_speed_m_s, single, rtol=2e-7)
+
+
+def _one(model):
+    P = model.parts
+    return StackedParts(P.A0[None], P.A_inv[None], P.A_lin[None])
+
+
+@pytest.mark.parametrize("vehicle", ["truck", "car", "truck:0.03", "truck:0.3"])
+def test_newton_on_the_hopf_condition_equals_the_secant(vehicle):
+    """Two independent refinements of the same bracket: Newton's method on the Hopf condition (linear solves)
+    and the secant on the largest real part (eigenvalue problems) give one speed; Newton takes few steps."""
+    import sys
+
+    cs = sys.modules["railhunt.analysis.critical_speed"]
+    name, _, conicity = vehicle.partition(":")
+    model = railhunt.VehicleModel(vehicle=name)
+    if conicity:
+        model = railhunt.VehicleModel(model.params.replace(conicity=float(conicity)), vehicle=name)
+    v_n, count_n, how_n = cs._onset_one(_one(model), 1.0, 200.0, 24, 1e-7)
+    v_s, count_s, how_s = cs._onset_one(_one(model), 1.0, 200.0, 24, 1e-7, newton=False)
+    assert (how_n, how_s) == ("newton", "secant")
+    assert v_n == pytest.approx(v_s, rel=2e-7)
+    grid = np.geomspace(1.0, 200.0, 24)
+    n_grid = int(np.searchsorted(grid, v_n)) + 1  # eigenvalue problems of the bracketing, one per speed
+    per_call = 4 if model.n_dof * 2 <= 24 else 1
+    n_grid = -(-n_grid // per_call) * per_call
+    assert count_n - n_grid <= 10  # two inverse-iteration solves and a handful of Newton steps
+    # the answer is a Hopf point: the rightmost eigenvalue of A(V) sits on the imaginary axis
+    w = np.linalg.eigvals(model.state_matrix(v_n))
+    lam = w[np.argmax(w.real)]
+    assert abs(lam.real) <= 1e-6 * abs(lam)
+    r = critical_speed(model)
+    assert r.speed_m_s == pytest.approx(v_n, rel=1e-12)
+    assert r.frequency_hz == pytest.approx(abs(lam.imag) / (2 * np.pi), rel=1e-6)
+
+
+def test_a_wrong_newton_answer_is_caught_and_the_secant_takes_over(model, monkeypatch):
+    """Mutation: Newton 'converges' to a speed that is not a Hopf point (or to another eigenvalue); the check
+    on the rightmost eigenvalue there rejects it, and the secant gives the right speed."""
+    import sys
+
+    cs = sys.modules["railhunt.analysis.critical_speed"]
+    right = critical_speed(model)
+    real_newton = cs._hopf_newton
+
+    def wrong(block, a, b, ga, gb, lam_b, xtol, max_iter=20):
+        V, solves, omega, v = real_newton(block, a, b, ga, gb, lam_b, xtol, max_iter)
+        return 0.5 * (a + V), solves, omega, v  # inside the bracket, but stable there
+
+    monkeypatch.setattr(cs, "_hopf_newton", wrong)
+    r = critical_speed(model)
+    assert r.speed_m_s == pytest.approx(right.speed_m_s, rel=2e-7)
+    assert r.frequency_hz == pytest.approx(right.frequency_hz, rel=1e-6)
+
+    def other_mode(block, a, b, ga, gb, lam_b, xtol, max_iter=20):
+        V, solves, omega, v = real_newton(block, a, b, ga, gb, lam_b, xtol, max_iter)
+        return V, solves, 1.7 * omega, v  # the right speed, another eigenvalue
+
+    monkeypatch.setattr(cs, "_hopf_newton", other_mode)
+    r = critical_speed(model)
+    assert r.speed_m_s == pytest.approx(right.speed_m_s, rel=2e-7)
+    assert r.evaluations > right.evaluations  # the secant ran

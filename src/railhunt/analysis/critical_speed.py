@@ -11,8 +11,13 @@
    speeds (the only place a narrow instability window could hide: its
    density is a parameter, and tests compare the result with a fine scan);
 3. refines the root on the Hopf condition ``Re lambda_c(V) = 0`` of the
-   critical eigenvalue by a secant iteration kept inside the bracket
-   (false position where the secant leaves it), vectorised over designs.
+   critical eigenvalue. For one design (:func:`critical_speed`) by Newton's
+   method on the Hopf system ``(A(V) - i omega I) v = 0`` (a linear solve
+   per step instead of an eigenvalue problem; the eigenvalues at the answer
+   then confirm that the eigenvalue found is the rightmost), for stacks of
+   designs (:func:`onset`) and wherever that check fails by a secant
+   iteration kept inside the bracket (false position where the secant
+   leaves it), vectorised over designs.
 
 For sweeps and maps a design can start from a neighbour's answer
 (``guess``): the bracket is then sought around that speed, which skips the
@@ -51,6 +56,9 @@ __all__ = [
 #: Speed range searched by default [m/s]: 1 m/s to 200 m/s (720 km/h).
 DEFAULT_SPEED_RANGE = (1.0, 200.0)
 _GRID_POINTS = 24
+#: The Newton refinement's answer stands if the rightmost eigenvalue there has a real part below this
+#: fraction of its modulus (else the secant on the largest real part is run instead).
+_HOPF_CHECK = 1e-6
 #: Longest travel per cycle [m] that counts as hunting. Hunting is the kinematic
 #: oscillation of wheelsets on coned treads; its wavelength is Klingel's
 #: ``2 pi sqrt(r_0 a / lambda)`` for a free wheelset (15 m for the default truck,
@@ -98,7 +106,8 @@ class CriticalSpeed:
     speed_range : tuple
         Range searched [m/s].
     evaluations : int
-        Number of eigenvalue problems solved.
+        Number of eigenvalue problems solved (a Newton step on the Hopf
+        condition counts as one).
     status : {"hunting", "stable", "unstable_at_lowest_speed", "drift"}
         ``"hunting"``: ``speed_m_s`` is the critical speed. ``"stable"``: no
         mode loses stability in the range. ``"unstable_at_lowest_speed"``: a
@@ -446,11 +455,18 @@ def critical_speed(
     lo, hi = _check_range(speed_range)
     P = model.parts
     blocks: list = []
-    root, count = _onset_one(StackedParts(P.A0[None], P.A_inv[None], P.A_lin[None]), lo, hi, grid_points, xtol,
-                             blocks_out=blocks)
+    one = StackedParts(P.A0[None], P.A_inv[None], P.A_lin[None])
+    hopf: list = []
+    root, count, method = _onset_one(one, lo, hi, grid_points, xtol, blocks_out=blocks, newton_out=hopf)
     if root is None:
         return CriticalSpeed(None, None, None, (lo, hi), count, "stable")
-    m = _least_damped_mode_by_blocks(model, root, blocks)  # = modes(model, root).least_damped
+    m = _hopf_mode(model, root, blocks, *hopf) if method == "newton" else None
+    if method == "newton" and m is None:
+        # Newton found the crossing of an eigenvalue that is not the rightmost there: the secant on the bracket
+        root, more, _ = _onset_one(one, lo, hi, grid_points, xtol, newton=False)
+        count += more + 1
+    if m is None:
+        m = _least_damped_mode_by_blocks(model, root, blocks)  # = modes(model, root).least_damped
     if root <= lo:  # unstable already at the lowest speed: no critical speed in the range
         return CriticalSpeed(None, None, m, (lo, hi), count + 1, "unstable_at_lowest_speed", float(lo))
     if classify_onset(root, m.frequency_hz) == "drift":
@@ -481,27 +497,72 @@ def _least_damped_mode_by_blocks(model: TruckModel, V: float, blocks: list | Non
     return _mode(best[0], best[1], np.diag(model.M), model.dof_names)
 
 
+def _hopf_mode(model: TruckModel, V: float, blocks: list, block: int, omega: float, vec: np.ndarray) -> Mode | None:
+    """The mode at Newton's Hopf point, or None if its eigenvalue ``i omega`` is not the rightmost there.
+
+    The eigenvalues of every speed-dependent block at ``V`` are computed (the
+    constant blocks are known to be stable); the rightmost one must lie on
+    the imaginary axis (real part below :data:`_HOPF_CHECK` of its modulus)
+    and be Newton's ``i omega``. The mode takes that eigenvalue and Newton's
+    eigenvector (zero outside its block).
+    """
+    A = model.state_matrix(V)
+    var = [b for b in blocks if b.speed_dependent]
+    best = None
+    for b in var:
+        w = np.linalg.eigvals(A[np.ix_(b.states, b.states)])
+        k = int(np.argmax(w.real))
+        if best is None or w[k].real > best.real:
+            best = complex(w[k])
+    assert best is not None
+    lam = complex(best.real, abs(best.imag))
+    scale = max(1.0, abs(lam))
+    if abs(lam.real) > _HOPF_CHECK * scale or abs(lam - 1j * omega) > 1e3 * _HOPF_CHECK * scale:
+        return None
+    full = np.zeros(A.shape[0], complex)
+    full[var[block].states] = vec
+    return _mode(lam, full, np.diag(model.M), model.dof_names)
+
+
 def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol: float, max_iter: int = 60,
-               blocks_out: list | None = None):
+               blocks_out: list | None = None, newton: bool = True, newton_out: list | None = None):
     """:func:`onset` for one design with Python scalars (less overhead than the stacked bookkeeping).
 
     The same steps: blocks, the bracketing grid (four speeds per eigenvalue
-    call), the secant kept inside the bracket with the same stopping rule.
-    Returns ``(speed or None, evaluations)``; ``blocks_out`` (a list) receives the decoupled blocks.
+    call for small blocks, one for large ones, so that no solve is spent
+    above the first unstable speed), then the refinement. With ``newton``
+    the refinement is Newton's method on the Hopf condition of the critical
+    eigenvalue (:func:`_hopf_newton`: a linear solve per step, no eigenvalue
+    problem); where it fails, and without ``newton``, the secant kept inside
+    the bracket with :func:`_refine`'s stopping rule. Returns
+    ``(speed or None, evaluations, method)``, ``method`` one of ``"grid"``,
+    ``"newton"``, ``"secant"``; ``blocks_out`` (a list) receives the decoupled blocks and
+    ``newton_out`` (a list) Newton's ``[block, omega, eigenvector]`` (the index among the
+    speed-dependent blocks, [rad/s], the block's states).
     """
     search = StabilitySearch(parts)
     if blocks_out is not None:
         blocks_out.extend(search.blocks)
     if search.const_real[0] >= 0.0:
-        return lo, 0
+        return lo, 0, "grid"
     subs = [(s.A0[0], s.A_inv[0], s.A_lin[0]) for s in search._var]
     count = 0
 
-    def g_many(V: np.ndarray) -> np.ndarray:
+    def rightmost(V: np.ndarray):
+        """Largest real part over the blocks at each speed, with that eigenvalue and its block."""
         nonlocal count
         count += V.size
         Vc = V[:, None, None]
-        return np.max([np.linalg.eigvals(A0 + Ai / Vc + Al * Vc).real.max(axis=1) for A0, Ai, Al in subs], axis=0)
+        best_g = np.full(V.size, -np.inf)
+        best_lam = np.zeros(V.size, complex)
+        best_blk = np.zeros(V.size, int)
+        for kb, (A0, Ai, Al) in enumerate(subs):
+            w = np.linalg.eigvals(A0 + Ai / Vc + Al * Vc)
+            k = np.argmax(w.real, axis=1)
+            wk = w[np.arange(V.size), k]
+            better = wk.real > best_g
+            best_g[better], best_lam[better], best_blk[better] = wk.real[better], wk[better], kb
+        return best_g, best_lam, best_blk
 
     def g(v: float) -> float:
         nonlocal count
@@ -509,15 +570,16 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
         return max(float(np.linalg.eigvals(A0 + Ai / v + Al * v).real.max()) for A0, Ai, Al in subs)
 
     grid = np.geomspace(lo, hi, grid_points)
+    per_call = 4 if sum(A0.shape[0] for A0, _, _ in subs) <= 24 else 1
     prev = None
-    for k0 in range(0, grid.size, 4):
-        vals = g_many(grid[k0:k0 + 4])
+    for k0 in range(0, grid.size, per_call):
+        vals, lams, blks = rightmost(grid[k0:k0 + per_call])
         hit = np.flatnonzero(vals >= 0.0)
         if hit.size:
             k = k0 + int(hit[0])
             if k == 0:
-                return lo, count
-            gb = float(vals[hit[0]])
+                return lo, count, "grid"
+            gb, lam_b, blk_b = float(vals[hit[0]]), complex(lams[hit[0]]), int(blks[hit[0]])
             if hit[0] > 0:
                 a, ga = float(grid[k - 1]), float(vals[hit[0] - 1])
             else:
@@ -527,7 +589,13 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
             break
         prev = (float(grid[k0 + vals.size - 1]), float(vals[-1]))
     else:
-        return None, count
+        return None, count, "grid"
+    if newton:
+        root = _hopf_newton(subs[blk_b], a, b, ga, gb, lam_b, xtol)
+        if root is not None:
+            if newton_out is not None:
+                newton_out.extend([blk_b, root[2], root[3]])
+            return root[0], count + root[1], "newton"
     x0, g0, x1, g1 = a, ga, b, gb
     c = b
     for _ in range(max_iter):
@@ -542,7 +610,76 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
         correction = abs(gc * (x1 - x0) / (g1 - g0)) if g1 != g0 else 0.0
         if b - a <= xtol * a or correction <= 0.5 * xtol * c or gc == 0.0:
             break
-    return float(c), count
+    return float(c), count, "secant"
+
+
+def _hopf_newton(block, a: float, b: float, ga: float, gb: float, lam_b: complex, xtol: float, max_iter: int = 20):
+    """Newton's method on the Hopf condition of one block, from the bracket ``[a, b]``; None where it fails.
+
+    The unknowns are the speed ``V`` [m/s], the frequency ``omega`` [rad/s]
+    and the eigenvector ``v`` of the eigenvalue ``i omega`` on the imaginary
+    axis; the equations ``(A(V) - i omega I) v = 0`` and ``c^H v = 1`` (``c``
+    the starting vector), with ``A(V) = A_0 + A_inv / V + A_lin V``, so
+    ``dA/dV = A_lin - A_inv / V^2``. Written in real and imaginary parts this
+    is a square system of ``2 n + 2`` equations, solved by Newton's method
+    (quadratic convergence). It starts from the false-position speed of the
+    bracket, the frequency of the rightmost eigenvalue at ``b`` and its
+    eigenvector there (two steps of inverse iteration). The result must lie
+    in the bracket, and the caller checks that the eigenvalue it found is the
+    rightmost at that speed (:func:`critical_speed`).
+
+    Returns
+    -------
+    (float, int, float, ndarray) or None
+        The speed [m/s], the linear solves spent, ``omega >= 0`` [rad/s] and
+        the eigenvector of ``i omega`` (the block's states).
+    """
+    A0, Ai, Al = block
+    n = A0.shape[0]
+    Ab = A0 + Ai / b + Al * b
+    shift = lam_b + 1e-9 * max(1.0, abs(lam_b))  # inverse iteration next to the eigenvalue
+    try:
+        v = np.linalg.solve(Ab - shift * np.eye(n), np.ones(n, complex))
+        v = np.linalg.solve(Ab - shift * np.eye(n), v / np.linalg.norm(v))
+    except np.linalg.LinAlgError:
+        return None
+    v = v / np.linalg.norm(v)
+    c = v.copy()
+    V = a - ga * (b - a) / (gb - ga)
+    omega = abs(lam_b.imag)
+    if lam_b.imag < 0:
+        v, c = v.conj(), c.conj()
+    solves = 2
+    eye = np.eye(n)
+    J = np.zeros((2 * n + 2, 2 * n + 2))
+    J[2 * n, :n], J[2 * n, n:2 * n] = c.real, c.imag
+    J[2 * n + 1, :n], J[2 * n + 1, n:2 * n] = -c.imag, c.real
+    for _ in range(max_iter):
+        A = A0 + Ai / V + Al * V
+        dA = Al - Ai / V**2
+        r = A @ v - 1j * omega * v
+        cv = np.vdot(c, v)
+        J[:n, :n], J[:n, n:2 * n] = A, omega * eye
+        J[n:2 * n, :n], J[n:2 * n, n:2 * n] = -omega * eye, A
+        J[:n, 2 * n], J[n:2 * n, 2 * n] = v.imag, -v.real
+        dAv = dA @ v
+        J[:n, 2 * n + 1], J[n:2 * n, 2 * n + 1] = dAv.real, dAv.imag
+        rhs = -np.concatenate([r.real, r.imag, [cv.real - 1.0, cv.imag]])
+        try:
+            d = np.linalg.solve(J, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        solves += 1
+        v = v + d[:n] + 1j * d[n:2 * n]
+        omega += d[2 * n]
+        V += d[2 * n + 1]
+        if not (np.isfinite(V) and 0.5 * a < V < 2.0 * b):
+            return None
+        if abs(d[2 * n + 1]) <= 0.5 * xtol * V:
+            if not a <= V <= b:
+                return None
+            return (float(V), solves, float(omega), v) if omega >= 0 else (float(V), solves, -float(omega), v.conj())
+    return None
 
 
 def critical_speeds(
