@@ -146,7 +146,7 @@ def bench_critical_speed(quick: bool) -> dict:
         t_ctl = median_time(lambda: control_critical_speed(model, control), rep)
         out["one_design"].update({"control_damp_s": t_ctl, "speedup_vs_control": t_ctl / t_fast,
                                   "control_version": control.__version__})
-    # the full car (29 DOF, 58 states): the lateral block (42 states) and the Hopf secant against the same scan
+    # the full car (29 DOF, 58 states): the lateral block (42 states) and Newton on the Hopf condition against the same scan
     car = railhunt.VehicleModel(vehicle="car")
     t_car = median_time(lambda: critical_speed(car), rep, "car")
     t_car_scan = median_time(lambda: naive_critical_speed(car), rep, "car_scan")
@@ -254,6 +254,10 @@ def bench_rk4(quick: bool) -> dict:
     if numba_available():
         t_c1 = median_time(lambda: integrate_truck(model, V, x0, dt, n_c, backend="numba"), rep, "c1")
         t_cb = median_time(lambda: integrate_truck(model, V, X0, dt, n_c, backend="numba"), rep, "cb")
+        # the same runs storing every 10th step (100 Hz at dt = 1 ms): the stepping without most of the output's
+        # memory traffic (every step of 64 runs is 12 KB: 123 MB per call)
+        t_c1_10 = median_time(lambda: integrate_truck(model, V, x0, dt, n_c, record_every=10, backend="numba"), rep)
+        t_cb_10 = median_time(lambda: integrate_truck(model, V, X0, dt, n_c, record_every=10, backend="numba"), rep)
         _, yc, _ = integrate_truck(model, V, x0, dt, n_p, backend="numba")
         _, yn = integrate_fixed(f, x0, dt, n_p)
         out.update({
@@ -261,6 +265,9 @@ def bench_rk4(quick: bool) -> dict:
             "compiled_single_steps_per_wall_s": n_c / WALL["c1"],
             "compiled_batch64_run_steps_per_wall_s": 64 * n_c / WALL["cb"],
             "compiled_batch64_run_steps_per_s": 64 * n_c / t_cb,
+            "compiled_single_steps_per_s_100hz_output": n_c / t_c1_10,
+            "compiled_batch64_run_steps_per_s_100hz_output": 64 * n_c / t_cb_10,
+            "compiled_batch64_output_mb": (n_c + 1) * 64 * 24 * 8 / 1e6,
             "single_speedup_vs_numpy": (n_c / t_c1) / (n_p / t_np1),
             "batch_speedup_vs_numpy_batch": (64 * n_c / t_cb) / (64 * n_p / t_npb),
             "batch_speedup_vs_plain_loop": (64 * n_c / t_cb) / (n_loop * n_p / t_loop),
@@ -394,7 +401,7 @@ def markdown(res: dict) -> str:
         "",
         "| measure | value | ratio | target |",
         "|---|---|---|---|",
-        f"| one design: railhunt (lateral block, bracket + Hopf secant) | {_ms(one['fast_s'])} | | |",
+        f"| one design: railhunt (lateral block, bracket + Newton on the Hopf condition) | {_ms(one['fast_s'])} | | |",
         f"| one design: early-exit scan | {_ms(one['naive_scan_s'])} | {one['speedup_vs_scan']:.1f}x (wall "
         f"{one['wall_speedup_vs_scan']:.1f}x) | ≥ 4x: {_verdict(one['speedup_vs_scan'] >= 4)} |",
     ]
@@ -425,7 +432,10 @@ def markdown(res: dict) -> str:
         "## RK4",
         "",
         f"Flange-active runs at {r['speed_m_s'] * 3.6:.0f} km/h, dt = {r['dt_s']:g} s; compiled runs 10 s, numpy "
-        "baselines 2 s (rates per step).",
+        "baselines 2 s (rates per step). The runs start laterally, so the compiled kernel integrates the 18 lateral "
+        "states (the vertical block stays exactly at rest, as on the numpy path). Every step is stored unless said: "
+        f"for the batch that is {r.get('compiled_batch64_output_mb', 0):.0f} MB of output per call, whose memory "
+        "traffic is part of the time; the 100 Hz row stores every 10th step.",
         "",
         "| measure | value | ratio | target |",
         "|---|---|---|---|",
@@ -442,6 +452,10 @@ def markdown(res: dict) -> str:
             f"(wall {r['compiled_batch64_run_steps_per_wall_s']:.3g}) | "
             f"{r['batch_speedup_vs_numpy_batch']:.0f}x numpy batch, {r['batch_speedup_vs_plain_loop']:.0f}x plain loop | "
             f"≥ 5M: {_verdict(r['compiled_batch64_run_steps_per_s'] >= 5e6)} |",
+            f"| the same two, storing every 10th step (100 Hz) | single {r['compiled_single_steps_per_s_100hz_output']:.3g} "
+            f"steps/s, batch {r['compiled_batch64_run_steps_per_s_100hz_output']:.3g} run-steps/s | | ≥ 1M / ≥ 5M: "
+            f"{_verdict(r['compiled_single_steps_per_s_100hz_output'] >= 1e6)} / "
+            f"{_verdict(r['compiled_batch64_run_steps_per_s_100hz_output'] >= 5e6)} |",
             f"| compiled against numpy, max difference (2 s) | {r['compiled_vs_numpy_max_diff']:.1e} | | ≤ 1e-12 |",
         ]
         fc = r["first_call_warm_cache_s"]

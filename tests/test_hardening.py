@@ -493,4 +493,4 @@ def test_commands_import_only_what_they_use():
         return r.stdout.split("\n")[-2].split()
 
     assert loaded("params") == []
-    assert loaded("critical-speed") == ["numpy"]  # the block search refines by secant: no scipy either
+    assert loaded("critical-speed") == ["numpy"]  # Newton on the Hopf condition (numpy only): no scipy either
