@@ -27,20 +27,26 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x, out):
-    """``out = [x[nq:]; A_b x + B F(x)]`` for states ``x`` of shape (2 nq, n_runs); ``A_b`` in CSR."""
+def _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x, out):
+    """``out[nq:] = A_b x + B F(x)`` for states ``x`` of shape (2 nq, n_runs), ``A_b`` in CSR.
+
+    The upper half of ``out`` (the rates of the positions, ``x[nq:]``) is
+    not written: the stage updates read it from ``x``.
+    """
     n_state, n_runs = x.shape
     nq = n_state // 2
     for i in range(nq):
-        for r in range(n_runs):
-            out[i, r] = x[nq + i, r]
-    for i in range(nq):
         o = nq + i
+        p0, p1 = indptr[i], indptr[i + 1]
+        if p1 == p0:
+            for r in range(n_runs):
+                out[o, r] = 0.0
+            continue
+        a, j = data[p0], indices[p0]
         for r in range(n_runs):
-            out[o, r] = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            a = data[p]
-            j = indices[p]
+            out[o, r] = 0.0 + a * x[j, r]  # the sum from zero, as the dense product: the same numbers
+        for p in range(p0 + 1, p1):
+            a, j = data[p], indices[p]
             for r in range(n_runs):
                 out[o, r] += a * x[j, r]
     for c in range(f_pos.size):
@@ -61,9 +67,11 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
     ``record`` holds the step numbers to store (increasing, starting at 0);
     ``rows`` the full-state index of each active state; ``out`` (len(record),
     n_state, n_runs) receives the records in those rows (the others are left
-    as they are: zeros) and is returned.
+    as they are: zeros) and is returned. The stage derivative of a position
+    is the rate of the stage's input point, read from that point.
     """
     n_state, n_runs = x0.shape
+    nq = n_state // 2
     y = x0.copy()
     k = np.empty_like(y)
     tmp = np.empty_like(y)
@@ -76,23 +84,36 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
             out[0, rows[i], r] = y[i, r]
     j = 1
     for n in range(1, n_steps + 1):
-        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, y, k)
-        for i in range(n_state):
+        _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, y, k)  # k1
+        for i in range(nq):
+            for r in range(n_runs):
+                tmp[i, r] = y[i, r] + h2 * y[nq + i, r]
+                acc[i, r] = y[i, r] + b1 * y[nq + i, r]
+        for i in range(nq, n_state):
             for r in range(n_runs):
                 tmp[i, r] = y[i, r] + h2 * k[i, r]
                 acc[i, r] = y[i, r] + b1 * k[i, r]
-        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
+        _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)  # k2
+        for i in range(nq):
+            for r in range(n_runs):
+                k[i, r] = tmp[nq + i, r]
         for i in range(n_state):
             for r in range(n_runs):
                 tmp[i, r] = y[i, r] + h2 * k[i, r]
                 acc[i, r] += b2 * k[i, r]
-        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
+        _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)  # k3
+        for i in range(nq):
+            for r in range(n_runs):
+                k[i, r] = tmp[nq + i, r]
         for i in range(n_state):
             for r in range(n_runs):
                 tmp[i, r] = y[i, r] + dt * k[i, r]
                 acc[i, r] += b2 * k[i, r]
-        _rate_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)
-        for i in range(n_state):
+        _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, tmp, k)  # k4
+        for i in range(nq):
+            for r in range(n_runs):
+                y[i, r] = acc[i, r] + b1 * tmp[nq + i, r]
+        for i in range(nq, n_state):
             for r in range(n_runs):
                 y[i, r] = acc[i, r] + b1 * k[i, r]
         if j < record.size and n == record[j]:
@@ -105,7 +126,8 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
 
 @njit(cache=True, nogil=True)
 def _rate_single(AbT, f_pos, f_row, f_gain, delta, k_rail, x, out):
-    """:func:`_rate_batch` for one state (2 nq,), with the dense transpose ``AbT`` (2 nq, nq) of ``A_b``.
+    """``out = [x[nq:]; A_b x + B F(x)]`` for one state (2 nq,), with the dense transpose ``AbT`` (2 nq, nq)
+    of ``A_b``.
 
     ``out[nq:] = sum_j x_j AbT[j]``: each term a contiguous row, so the
     compiler vectorises it (the same order of summation as the sparse form).
