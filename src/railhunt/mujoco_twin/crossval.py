@@ -377,10 +377,12 @@ def crossval_batch(
 ) -> list[CrossvalResult]:
     """:func:`crossval` of many initial states at one speed, the twin's runs batched by ``mujoco.rollout``.
 
-    The reference runs are one stacked RK4 (:func:`railhunt.simulation.simulate_batch`), the MuJoCo runs one
-    :func:`~railhunt.mujoco_twin.simulate_batch_mujoco` call on ``nthread`` threads (numba callback, Kalker's
-    linear law; each run equals :func:`simulate_mujoco` bit for bit). The eigenvalue comparison is made once and
-    shared; critical speeds are not compared (:func:`crossval` does that).
+    The reference runs are stacked RK4 (:func:`railhunt.simulation.simulate_batch`), the MuJoCo runs
+    ``mujoco.rollout`` (numba callback, Kalker's linear law; each run equals :func:`simulate_mujoco` bit for
+    bit). On ``nthread`` > 1 the runs are cut into ``2 nthread`` chunks, each rolled out, integrated by the
+    reference and compared on a thread of its own, so that one chunk's comparisons overlap another's
+    rollout. The eigenvalue comparison is made once and shared; critical speeds are not compared
+    (:func:`crossval` does that).
 
     Parameters
     ----------
@@ -389,31 +391,53 @@ def crossval_batch(
     initials : sequence of mappings
         One initial state per run, by state name [m, rad, m/s, rad/s].
     nthread : int
-        Threads of ``mujoco.rollout``.
+        Threads (1: everything in this thread, one rollout of all runs).
 
     Returns
     -------
     list of CrossvalResult
         In the order of ``initials``.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from ..model import VehicleModel
-    from ..simulation import simulate_batch
-    from .simulate import simulate_batch_mujoco
+    from ..simulation import safe_time_step, simulate_batch
+    from .simulate import _prepare_batch, _run_batch
 
     veh, p, h, dofs = _comparison_setup(params, dt, dofs, vehicle)
     if not initials:
         raise RailhuntError("crossval_batch needs at least one initial state")
+    nt = int(nthread)
     ref_model = VehicleModel(p, vehicle=veh)
     X0 = np.stack([initial_state(i, ref_model) for i in initials])
-    ref = simulate_batch(ref_model, speed_m_s, duration, h, X0)
-    muj = simulate_batch_mujoco(p, speed_m_s, duration, h, X0, nthread=nthread, vehicle=veh)
+    batch = _prepare_batch(p, speed_m_s, duration, h, X0, nt, 1, "rk4", "geometric", veh)
+    safe_time_step(ref_model, speed_m_s)  # the reference's step check, once (cached for the chunks)
+
+    def compared(idx):
+        """Twin runs, reference runs and their comparison for the runs ``idx``."""
+        muj = _run_batch(batch, idx, 1)
+        ref = simulate_batch(ref_model, speed_m_s, duration, h, X0[idx])
+        return [(int(i), ref.run(j), muj[j], {d: dof_comparison(ref.t, ref.run(j)[d], muj[j][d], t_start) for d in dofs})
+                for j, i in enumerate(idx)]
+
+    # before the runs: building the linearised twin swaps the process-wide mjcb_passive for a moment
     eig = compare_eigenvalues(p, speed_m_s, vehicle=veh)
+    try:
+        if nt == 1:
+            done = compared(np.arange(len(initials)))
+        else:
+            # chunks of runs on nt threads: one thread's comparisons (Python) run while another's rollout (C,
+            # without the GIL) goes on, so the whole call, not only the MuJoCo part, spreads over the cores
+            chunks = [c for c in np.array_split(np.arange(len(initials)), min(len(initials), 2 * nt)) if c.size]
+            with ThreadPoolExecutor(max_workers=nt) as pool:
+                done = [row for f in [pool.submit(compared, c) for c in chunks] for row in f.result()]
+    finally:
+        batch.close()
     out = []
-    for k, init in enumerate(initials):
-        r_ref = ref.run(k)
-        rows = {d: dof_comparison(r_ref.t, r_ref[d], muj[k][d], t_start) for d in dofs}
+    for k, r_ref, r_muj, rows in sorted(done, key=lambda row: row[0]):
+        init = initials[k]
         out.append(CrossvalResult(float(speed_m_s), float(duration), h, {n: float(v) for n, v in init.items()}, rows,
-                                  r_ref, muj[k], getattr(p, "name", "custom"), t_start=float(t_start), eigen=eig,
+                                  r_ref, r_muj, getattr(p, "name", "custom"), t_start=float(t_start), eigen=eig,
                                   critical=None, vehicle=veh.name, target_dofs=target_dofs(veh)))
     return out
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import threading
 import time
 from typing import Any, Sequence
 
@@ -478,6 +481,149 @@ def benchmark(
 
 
 # ------------------------------------------------------------ batched runs
+_PASSIVE_LOCK = threading.Lock()
+_PASSIVE_USERS = 0
+_PASSIVE_PREVIOUS: Any = None
+
+
+@contextlib.contextmanager
+def _numba_passive_installed():
+    """The numba wheel-rail callback as ``mjcb_passive`` while any batch runs (threads may overlap: the first
+    installs it, the last puts back what was there).
+
+    ``mjcb_passive`` is one pointer for the whole process: nothing else may set it while batches run (for
+    example :func:`~railhunt.mujoco_twin.build_model`, which clears it for a moment).
+    """
+    global _PASSIVE_USERS, _PASSIVE_PREVIOUS
+    from .fast import passive_pointer
+
+    with _PASSIVE_LOCK:
+        if _PASSIVE_USERS == 0:
+            _PASSIVE_PREVIOUS = mujoco.get_mjcb_passive()
+            mujoco.set_mjcb_passive(passive_pointer().ctypes)
+        _PASSIVE_USERS += 1
+    try:
+        yield
+    finally:
+        with _PASSIVE_LOCK:
+            _PASSIVE_USERS -= 1
+            if _PASSIVE_USERS == 0:
+                mujoco.set_mjcb_passive(_PASSIVE_PREVIOUS)
+                _PASSIVE_PREVIOUS = None
+
+
+@dataclasses.dataclass
+class _Batch:
+    """Models and initial MuJoCo states of a batch of twin runs (:func:`_prepare_batch`)."""
+
+    vehicle: Vehicle
+    params: ParameterSet
+    dt: float
+    n_steps: int
+    record_every: int
+    speeds: np.ndarray
+    x0s: np.ndarray
+    models: dict
+    init: np.ndarray
+    integrator: str
+    variant: str
+
+    def close(self) -> None:
+        """Switch the models' wheel-rail blocks off again (the callback then leaves them alone)."""
+        from .callback import write_block
+
+        for m, _cb in self.models.values():
+            write_block(m, enabled=False)
+
+
+def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every, integrator, variant,
+                   vehicle) -> _Batch:
+    """Check the arguments of :func:`simulate_batch_mujoco`, build one model per speed (its RK4 step checked,
+    its wheel-rail block switched on) and the runs' initial MuJoCo states."""
+    import copy
+
+    from .callback import write_block
+
+    if integrator not in INTEGRATORS:
+        raise RailhuntError(f"integrator {integrator!r}: allowed {', '.join(INTEGRATORS)}")
+    x0s = np.atleast_2d(np.asarray(x0s, float))
+    nb = x0s.shape[0]
+    V = np.broadcast_to(np.asarray(speeds_m_s, float), (nb,)).copy()
+    if not np.all(np.isfinite(V) & (V > 0)):
+        raise RailhuntError(f"speeds {speeds_m_s!r} m/s: must be finite and > 0")
+    T, h, k, nt = float(duration), float(dt), int(record_every), int(nthread)
+    if not (np.isfinite(h) and h > 0 and np.isfinite(T) and T >= h):
+        raise RailhuntError(f"dt = {dt!r} s, duration = {duration!r} s: need 0 < dt <= duration")
+    if k < 1 or nt < 1:
+        raise RailhuntError(f"record_every = {record_every!r}, nthread = {nthread!r}: must be >= 1")
+    veh = load_vehicle(vehicle)
+    N = veh.n_dof
+    if x0s.shape[1] != 2 * N:
+        raise RailhuntError(f"x0s must have shape (n, {2 * N}) for vehicle {veh.name!r}, got {x0s.shape}")
+    p = model_parameters(params, veh)
+    base = build_model(p, dt=h, integrator=integrator, variant=variant, vehicle=veh)
+    models = {}
+    try:
+        for v in np.unique(V):
+            m = copy.copy(base)
+            cb = WheelRailCallback(m, float(v), backend="numba")
+            if integrator == "rk4":
+                limit = safe_time_step_mujoco(m, float(v), backend="numba", vehicle=veh)
+                if h > limit:
+                    raise StabilityError(f"dt = {h:g} s is above the twin's RK4 stability limit {limit:.3g} s at "
+                                         f"V = {v:g} m/s")
+            write_block(m, float(v), enabled=True)
+            models[float(v)] = (m, cb)
+        spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        init = np.empty((nb, mujoco.mj_stateSize(base, spec)))
+        d = mujoco.MjData(base)
+        for i in range(nb):
+            state_to_data(models[float(V[i])][0], d, x0s[i], V[i], veh)
+            mujoco.mj_getState(base, d, init[i], spec)
+    except BaseException:
+        for m, _cb in models.values():
+            write_block(m, enabled=False)
+        raise
+    return _Batch(veh, p, h, int(round(T / h)), k, V, x0s, models, init, integrator, variant)
+
+
+def _run_batch(b: _Batch, idx: Sequence[int], nthread: int) -> list[TimeResponse]:
+    """The runs ``idx`` of a prepared batch through ``mujoco.rollout`` on ``nthread`` threads (thread-safe:
+    several calls may run at once, each with its own data)."""
+    from mujoco import rollout
+
+    idx = [int(i) for i in idx]
+    veh, N, n, k, h = b.vehicle, b.vehicle.n_dof, b.n_steps, b.record_every, b.dt
+    m0 = b.models[float(b.speeds[idx[0]])][0]
+    qa, va = reference_addresses(m0, veh)
+    oq = mujoco.mj_stateSize(m0, int(mujoco.mjtState.mjSTATE_TIME))
+    ov = oq + m0.nq
+    datas = [mujoco.MjData(m0) for _ in range(nthread)]
+    t0 = time.perf_counter()
+    with _numba_passive_installed(), rollout.Rollout(nthread=nthread if nthread > 1 else 0) as ro:
+        states, _sens = ro.rollout([b.models[float(b.speeds[i])][0] for i in idx], datas, b.init[idx], nstep=n)
+    wall = time.perf_counter() - t0
+    steps = list(range(0, n + 1, k))
+    if steps[-1] != n:
+        steps.append(n)
+    rows = np.asarray(steps[1:]) - 1  # rollout's state j is after step j + 1
+    out = []
+    for j, i in enumerate(idx):
+        x = np.empty((len(steps), 2 * N))
+        x[0] = b.x0s[i]
+        x[1:, :N] = states[j, rows][:, oq + qa]
+        x[1:, N:] = states[j, rows][:, ov + va]
+        V = float(b.speeds[i])
+        if not np.all(np.isfinite(x)):
+            raise StabilityError(f"MuJoCo batch run {i} diverged at V = {V:g} m/s with dt = {h:g} s")
+        info = {"integrator": b.integrator, "callback": "numba", "variant": b.variant,
+                "params": getattr(b.params, "name", "custom"), "steps": n, "batch": len(idx), "nthread": nthread,
+                "run_steps_per_s": len(idx) * n / wall if wall > 0 else float("inf"),
+                "mujoco_version": mujoco.__version__}
+        out.append(response_of(h * np.asarray(steps, float), x, V, h, "mujoco", info, veh))
+    return out
+
+
 def simulate_batch_mujoco(
     params: ParameterSet | None,
     speeds_m_s: Sequence[float] | float,
@@ -514,80 +660,8 @@ def simulate_batch_mujoco(
     -------
     list of TimeResponse
     """
-    import copy
-
-    from mujoco import rollout
-
-    from .callback import write_block
-
-    if integrator not in INTEGRATORS:
-        raise RailhuntError(f"integrator {integrator!r}: allowed {', '.join(INTEGRATORS)}")
-    x0s = np.atleast_2d(np.asarray(x0s, float))
-    nb = x0s.shape[0]
-    V = np.broadcast_to(np.asarray(speeds_m_s, float), (nb,)).copy()
-    if not np.all(np.isfinite(V) & (V > 0)):
-        raise RailhuntError(f"speeds {speeds_m_s!r} m/s: must be finite and > 0")
-    T, h, k, nt = float(duration), float(dt), int(record_every), int(nthread)
-    if not (np.isfinite(h) and h > 0 and np.isfinite(T) and T >= h):
-        raise RailhuntError(f"dt = {dt!r} s, duration = {duration!r} s: need 0 < dt <= duration")
-    if k < 1 or nt < 1:
-        raise RailhuntError(f"record_every = {record_every!r}, nthread = {nthread!r}: must be >= 1")
-    n = int(round(T / h))
-    veh = load_vehicle(vehicle)
-    N = veh.n_dof
-    if x0s.shape[1] != 2 * N:
-        raise RailhuntError(f"x0s must have shape (n, {2 * N}) for vehicle {veh.name!r}, got {x0s.shape}")
-    p = model_parameters(params, veh)
-    base = build_model(p, dt=h, integrator=integrator, variant=variant, vehicle=veh)
-    models = {}
-    for v in np.unique(V):
-        m = copy.copy(base)
-        cb = WheelRailCallback(m, float(v), backend="numba")
-        if integrator == "rk4":
-            limit = safe_time_step_mujoco(m, float(v), backend="numba", vehicle=veh)
-            if h > limit:
-                raise StabilityError(f"dt = {h:g} s is above the twin's RK4 stability limit {limit:.3g} s at V = {v:g} m/s")
-        write_block(m, float(v), enabled=True)
-        models[float(v)] = (m, cb)
-    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    m0 = base
-    nstate = mujoco.mj_stateSize(m0, spec)
-    init = np.empty((nb, nstate))
-    d = mujoco.MjData(m0)
-    for i in range(nb):
-        state_to_data(models[float(V[i])][0], d, x0s[i], V[i], veh)
-        mujoco.mj_getState(m0, d, init[i], spec)
-    qa, va = reference_addresses(m0, veh)
-    oq = mujoco.mj_stateSize(m0, int(mujoco.mjtState.mjSTATE_TIME))
-    ov = oq + m0.nq
-    from .fast import passive_pointer
-
-    previous = mujoco.get_mjcb_passive()
-    datas = [mujoco.MjData(m0) for _ in range(nt)]
-    t0 = time.perf_counter()
+    b = _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every, integrator, variant, vehicle)
     try:
-        mujoco.set_mjcb_passive(passive_pointer().ctypes)
-        with rollout.Rollout(nthread=nt if nt > 1 else 0) as ro:
-            states, _sens = ro.rollout([models[float(v)][0] for v in V], datas, init, nstep=n)
+        return _run_batch(b, range(len(b.speeds)), int(nthread))
     finally:
-        mujoco.set_mjcb_passive(previous)
-        for m, _cb in models.values():
-            write_block(m, enabled=False)
-    wall = time.perf_counter() - t0
-    idx = list(range(0, n + 1, k))
-    if idx[-1] != n:
-        idx.append(n)
-    rows = np.asarray(idx[1:]) - 1  # rollout's state j is after step j + 1
-    out = []
-    for i in range(nb):
-        x = np.empty((len(idx), 2 * N))
-        x[0] = x0s[i]
-        x[1:, :N] = states[i, rows][:, oq + qa]
-        x[1:, N:] = states[i, rows][:, ov + va]
-        if not np.all(np.isfinite(x)):
-            raise StabilityError(f"MuJoCo batch run {i} diverged at V = {V[i]:g} m/s with dt = {h:g} s")
-        info = {"integrator": integrator, "callback": "numba", "variant": variant, "params": getattr(p, "name", "custom"),
-                "steps": n, "batch": nb, "nthread": nt, "run_steps_per_s": nb * n / wall if wall > 0 else float("inf"),
-                "mujoco_version": mujoco.__version__}
-        out.append(response_of(h * np.asarray(idx, float), x, float(V[i]), h, "mujoco", info, veh))
-    return out
+        b.close()
