@@ -182,6 +182,32 @@ def test_crossval_batch_equals_crossval_run_by_run():
         np.testing.assert_allclose(b.mujoco.states, one.mujoco.states, rtol=0, atol=1e-15)
 
 
+def test_threaded_batches_share_the_callback_and_give_it_back():
+    """Chunks of a batch on several threads, each its own rollout: every run equals its run in one rollout of
+    the whole batch, and mjcb_passive is what it was before when all are done."""
+    import sys
+
+    import mujoco
+    from concurrent.futures import ThreadPoolExecutor
+
+    from railhunt.simulation import initial_state
+
+    sm = sys.modules["railhunt.mujoco_twin.simulate"]
+    X0 = np.stack([initial_state({"Y_w1": 1e-3 * (k + 1), "psi_t": 1e-4 * k}) for k in range(5)])
+    whole = mt.simulate_batch_mujoco(None, 30.0, 0.3, 1e-3, X0, nthread=1)
+    assert mujoco.get_mjcb_passive() is None
+    b = sm._prepare_batch(None, 30.0, 0.3, 1e-3, X0, 2, 1, "rk4", "geometric", None)
+    try:
+        with ThreadPoolExecutor(3) as pool:
+            parts = [pool.submit(sm._run_batch, b, idx, 1) for idx in ([0, 1], [2], [3, 4])]
+            runs = [r for f in parts for r in f.result()]
+    finally:
+        b.close()
+    assert mujoco.get_mjcb_passive() is None
+    for k in range(5):
+        np.testing.assert_array_equal(runs[k].states, whole[k].states)
+
+
 def test_bump_stop_in_the_twin_equals_the_reference(tmp_path):
     """A lateral bump stop of a user's vehicle file acts in MuJoCo as a tendon dead band: the generalised
     suspension force beyond the clearance equals the reference model's (the exact-linear variant, to rounding)."""
