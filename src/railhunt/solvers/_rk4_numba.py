@@ -65,10 +65,11 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
     """Classical RK4 (Appendix A) of the active states ``x0`` (n_active, n_runs).
 
     ``record`` holds the step numbers to store (increasing, starting at 0);
-    ``rows`` the full-state index of each active state; ``out`` (len(record),
-    n_state, n_runs) receives the records in those rows (the others are left
-    as they are: zeros) and is returned. The stage derivative of a position
-    is the rate of the stage's input point, read from that point.
+    ``rows`` the full-state index of each active state; ``out`` (n_state,
+    len(record), n_runs) receives the records in those rows and is returned.
+    The other rows are not touched: a fresh zero-filled ``out`` keeps them
+    as pages the system has not yet had to provide. The stage derivative of
+    a position is the rate of the stage's input point, read from that point.
     """
     n_state, n_runs = x0.shape
     nq = n_state // 2
@@ -81,7 +82,7 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
     b2 = dt * (2.0 / 6.0)
     for i in range(n_state):
         for r in range(n_runs):
-            out[0, rows[i], r] = y[i, r]
+            out[rows[i], 0, r] = y[i, r]
     j = 1
     for n in range(1, n_steps + 1):
         _accel_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, y, k)  # k1
@@ -119,7 +120,7 @@ def rk4_batch(indptr, indices, data, f_pos, f_row, f_gain, delta, k_rail, x0, dt
         if j < record.size and n == record[j]:
             for i in range(n_state):
                 for r in range(n_runs):
-                    out[j, rows[i], r] = y[i, r]
+                    out[rows[i], j, r] = y[i, r]
             j += 1
     return out
 

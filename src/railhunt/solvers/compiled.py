@@ -182,8 +182,8 @@ def integrate_truck(model, speed_m_s: float, x0: np.ndarray, dt: float, n_steps:
         y = single(np.ascontiguousarray(Ab.T), *flange, x0[act], float(dt), int(n_steps), record, act, out)
     else:  # a batch: states as (n_state, n_runs), sparse A_b, vectorised over the runs
         indptr, indices, data = _csr(Ab)
-        out = np.zeros((record.size, x0.shape[1], x0.shape[0]))
+        out = np.zeros((x0.shape[1], record.size, x0.shape[0]))  # state-major: the resting states' planes
         y = batch(indptr, indices, data, *flange, np.ascontiguousarray(x0[:, act].T), float(dt), int(n_steps),
-                  record, act, out)
-        y = y.transpose(0, 2, 1)  # (record, n_runs, n_state): a view of the kernel's contiguous records
+                  record, act, out)  # stay untouched zero pages
+        y = y.transpose(1, 2, 0)  # (record, n_runs, n_state): a view of the kernel's output
     return dt * record.astype(float), y, used
