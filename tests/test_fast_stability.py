@@ -185,3 +185,63 @@ def test_a_wrong_newton_answer_is_caught_and_the_secant_takes_over(model, monkey
     r = critical_speed(model)
     assert r.speed_m_s == pytest.approx(right.speed_m_s, rel=2e-7)
     assert r.evaluations > right.evaluations  # the secant ran
+
+
+def _block_parts(model, block):
+    ix = np.ix_(block.states, block.states)
+    P = model.parts
+    return StackedParts(P.A0[None][:, ix[0], ix[1]], P.A_inv[None][:, ix[0], ix[1]], P.A_lin[None][:, ix[0], ix[1]])
+
+
+@pytest.mark.parametrize("vehicle", ["truck", "car"])
+def test_the_vertical_block_is_proven_stable_at_every_speed(vehicle):
+    """Lyapunov's direct method on the vertical block (mass, symmetric stiffness, speed only in the creep damping
+    on bounce): proven stable at every speed, so the search solves it once; the lateral block (creep and
+    gravitational stiffness, circulatory) is not. The proof's claim holds at speeds far outside the search range,
+    and the critical speed is the same with and without the proof."""
+    from railhunt.analysis.critical_speed import dissipative_for_every_speed
+
+    model = railhunt.VehicleModel(vehicle=vehicle)
+    s = StabilitySearch(_one(model), model.M)
+    names = [{model.dof_names[i] for i in b.states[: b.states.size // 2]} for b in s.certified]
+    assert len(names) == 1 and all(n.startswith(("Z", "theta")) for n in names[0])
+    assert [b.states.size for b in s.varying] == [{"truck": 18, "car": 42}[vehicle]]
+    for b in s.varying:
+        assert not dissipative_for_every_speed(_block_parts(model, b), model.M, b.states)
+    vert = s.certified[0]
+    for V in np.geomspace(0.01, 1e4, 25):
+        A = model.state_matrix(V)
+        assert np.linalg.eigvals(A[np.ix_(vert.states, vert.states)]).real.max() < 0
+    import sys
+
+    cs = sys.modules["railhunt.analysis.critical_speed"]
+    with_proof = cs._onset_one(_one(model), 1.0, 200.0, 24, 1e-7, mass=model.M)
+    without = cs._onset_one(_one(model), 1.0, 200.0, 24, 1e-7)
+    assert with_proof[0] == pytest.approx(without[0], rel=1e-9)
+    assert with_proof[1] == without[1]  # the same speeds solved, each on one block fewer
+
+
+def test_the_stability_proof_refuses_circulatory_or_negative_terms(model):
+    """Mutations of the truck's vertical block: an unsymmetric stiffness (a circulatory force), a negative
+    creep damping and a stiffness that grows with speed each void the proof."""
+    from railhunt.analysis.critical_speed import dissipative_for_every_speed
+
+    s = StabilitySearch(_one(model), model.M)
+    vert = s.certified[0]
+    base = _block_parts(model, vert)
+    assert dissipative_for_every_speed(base, model.M, vert.states)
+    m = vert.states.size // 2
+
+    def mutated(which, i, j, value):
+        arrays = [base.A0.copy(), base.A_inv.copy(), base.A_lin.copy()]
+        arrays[which][0, m + i, j] += value
+        return StackedParts(*arrays)
+
+    k = np.abs(base.A0[0, m:, :m]).max()
+    assert not dissipative_for_every_speed(mutated(0, 0, 1, 0.05 * k), model.M, vert.states)  # K not symmetric
+    c = np.abs(base.A_inv[0, m:, m:]).max()
+    assert c > 0
+    j = int(np.argmax(np.abs(np.diag(base.A_inv[0, m:, m:]))))
+    assert not dissipative_for_every_speed(mutated(1, j, m + j, -2.0 * base.A_inv[0, m + j, m + j]), model.M,
+                                           vert.states)  # creep damping of the wrong sign
+    assert not dissipative_for_every_speed(mutated(2, 0, 0, -k), model.M, vert.states)  # stiffness grows with V

@@ -179,6 +179,68 @@ def _check_range(speed_range: Sequence[float]) -> tuple[float, float]:
     return lo, hi
 
 
+def dissipative_for_every_speed(parts: StackedParts, mass: np.ndarray, states: np.ndarray, rtol: float = 1e-9) -> bool:
+    """True if a block ``A(V) = A_0 + A_inv / V + A_lin V`` is a mechanical system whose speed enters only as
+    damping: then it is asymptotically stable at every speed V > 0 if it is at one.
+
+    The block must read ``M q'' + (C_0 + C_inv / V + C_lin V) q' + K q = 0``
+    with ``M`` and ``K`` symmetric positive definite and every ``C``
+    symmetric positive semi-definite (``M`` the block of the mass matrix,
+    coupled to no coordinate outside the block). Proof (Lyapunov's direct
+    method): the energy ``q'^T M q' / 2 + q^T K q / 2`` is positive definite
+    and decays at the rate ``q'^T C(V) q'`` >= 0, so no eigenvalue has a
+    positive real part; one on the imaginary axis, ``i omega``, needs
+    ``K v = omega^2 M v`` and ``C(V) v = 0``, that is ``C_0 v = C_inv v =
+    C_lin v = 0`` (a sum of semi-definite matrices), whatever V. So the
+    undamped modes, if any, are the same at every speed: stable at one speed
+    means stable at all. Speed-dependent stiffness (creep and gravitational
+    terms of the lateral block, which make it circulatory) fails the test.
+
+    Parameters
+    ----------
+    parts : StackedParts
+        The block's parts, one design.
+    mass : ndarray, (n_dof, n_dof)
+        The vehicle's mass matrix.
+    states : ndarray of int
+        The block's states (coordinates, then their rates).
+    rtol : float
+        Relative tolerance of the symmetry and definiteness checks.
+    """
+    n_dof = mass.shape[0]
+    d = states[: states.size // 2]
+    if not (np.array_equal(states[states.size // 2:], d + n_dof) and len(parts) == 1):
+        return False
+    outside = np.setdiff1d(np.arange(n_dof), d)
+    if np.any(mass[np.ix_(d, outside)] != 0):
+        return False
+    Mb = mass[np.ix_(d, d)]
+    m = d.size
+    A0, Ai, Al = parts.A0[0], parts.A_inv[0], parts.A_lin[0]
+    if not (np.array_equal(A0[:m, :m], np.zeros((m, m))) and np.array_equal(A0[:m, m:], np.eye(m))
+            and not Ai[:m].any() and not Al[:m].any() and not Ai[m:, :m].any() and not Al[m:, :m].any()):
+        return False
+
+    def sym(X):
+        return np.abs(X - X.T).max() <= rtol * max(np.abs(X).max(), 1e-300)
+
+    def psd(X, strict=False):
+        """Positive (semi-)definite: a Cholesky factor of ``X`` (of ``X + rtol |X| I`` for semi-definite)."""
+        shift = 0.0 if strict else rtol * max(np.abs(X).max(), 1e-300)
+        try:
+            np.linalg.cholesky(0.5 * (X + X.T) + shift * np.eye(X.shape[0]))
+        except np.linalg.LinAlgError:
+            return False
+        return True
+
+    K = -Mb @ A0[m:, :m]
+    if not sym(K):  # the cheap test first: circulatory (creep) stiffness fails here
+        return False
+    dampers = [-Mb @ X[m:, m:] for X in (A0, Ai, Al)]
+    return all(sym(C) for C in dampers) and psd(Mb, strict=True) and psd(K, strict=True) and all(
+        psd(C) for C in dampers)
+
+
 class StabilitySearch:
     """Largest real part of the eigenvalues of ``A(V)`` for a stack of designs, block by block.
 
@@ -187,35 +249,58 @@ class StabilitySearch:
     parts : StackedParts
         ``A(V)`` of ``n`` designs (:func:`railhunt.model.batch.stacked_parts`).
 
+    mass : ndarray, (n_dof, n_dof), optional
+        The mass matrix of a single design: a speed-dependent block that
+        :func:`dissipative_for_every_speed` proves stable at every speed once
+        it is stable at one is then solved once, like a constant block (for
+        the truck and the car: the vertical block, whose speed dependence is
+        the creep damping on bounce).
+
     Attributes
     ----------
     blocks : list of Block
         The decoupled blocks of the stack.
+    certified : list of Block
+        The speed-dependent blocks proven stable at every speed.
     const_real : ndarray, (n,)
-        Largest real part over the speed-independent blocks [1/s] (``-inf`` if none).
+        Largest real part over the speed-independent and certified blocks [1/s]
+        (``-inf`` if none; for a certified block its value at 1 m/s: only its
+        sign holds at every speed).
     evaluations : ndarray of int, (n,)
         Eigenvalue problems of the speed-dependent blocks solved so far, per design.
     """
 
-    def __init__(self, parts: StackedParts):
+    def __init__(self, parts: StackedParts, mass: np.ndarray | None = None):
         self.n = len(parts)
         V_a, V_b = 1.0, 2.0  # any two distinct speeds reveal the pattern and the V dependence
         self.blocks = decoupled_blocks(parts.state_matrices(V_a), parts.state_matrices(V_b))
         self._var = []
+        self.varying: list = []  # the blocks of _var
+        self.certified: list = []  # speed-dependent blocks proven stable at every speed (one design with its mass)
         const = np.full(self.n, -np.inf)
         self._const_eig = np.full(self.n, np.nan + 0j)
         for b in self.blocks:
             ix = np.ix_(b.states, b.states)
             sub = StackedParts(parts.A0[:, ix[0], ix[1]], parts.A_inv[:, ix[0], ix[1]], parts.A_lin[:, ix[0], ix[1]])
+            w = None
             if b.speed_dependent:
-                self._var.append(sub)
-            else:
+                if mass is None or self.n != 1 or not dissipative_for_every_speed(sub, mass, b.states):
+                    self._var.append(sub)
+                    self.varying.append(b)
+                    continue
                 w = np.linalg.eigvals(sub.state_matrices(V_a))
-                k = np.argmax(w.real, axis=1)
-                wk = w[np.arange(self.n), k]
-                better = wk.real > const
-                self._const_eig[better] = wk[better]
-                const = np.maximum(const, wk.real)
+                if not np.all(w.real < 0):  # stable at every speed or at none: here not stable
+                    self._var.append(sub)
+                    self.varying.append(b)
+                    continue
+                self.certified.append(b)
+            if w is None:
+                w = np.linalg.eigvals(sub.state_matrices(V_a))
+            k = np.argmax(w.real, axis=1)
+            wk = w[np.arange(self.n), k]
+            better = wk.real > const
+            self._const_eig[better] = wk[better]
+            const = np.maximum(const, wk.real)
         self.const_real = const
         self.evaluations = np.zeros(self.n, int)
 
@@ -457,13 +542,13 @@ def critical_speed(
     blocks: list = []
     one = StackedParts(P.A0[None], P.A_inv[None], P.A_lin[None])
     hopf: list = []
-    root, count, method = _onset_one(one, lo, hi, grid_points, xtol, blocks_out=blocks, newton_out=hopf)
+    root, count, method = _onset_one(one, lo, hi, grid_points, xtol, blocks_out=blocks, newton_out=hopf, mass=model.M)
     if root is None:
         return CriticalSpeed(None, None, None, (lo, hi), count, "stable")
-    m = _hopf_mode(model, root, blocks, *hopf) if method == "newton" else None
+    m = _hopf_mode(model, root, *hopf) if method == "newton" else None
     if method == "newton" and m is None:
         # Newton found the crossing of an eigenvalue that is not the rightmost there: the secant on the bracket
-        root, more, _ = _onset_one(one, lo, hi, grid_points, xtol, newton=False)
+        root, more, _ = _onset_one(one, lo, hi, grid_points, xtol, newton=False, mass=model.M)
         count += more + 1
     if m is None:
         m = _least_damped_mode_by_blocks(model, root, blocks)  # = modes(model, root).least_damped
@@ -497,19 +582,20 @@ def _least_damped_mode_by_blocks(model: TruckModel, V: float, blocks: list | Non
     return _mode(best[0], best[1], np.diag(model.M), model.dof_names)
 
 
-def _hopf_mode(model: TruckModel, V: float, blocks: list, block: int, omega: float, vec: np.ndarray) -> Mode | None:
+def _hopf_mode(model: TruckModel, V: float, searched: list, states: np.ndarray, omega: float,
+               vec: np.ndarray) -> Mode | None:
     """The mode at Newton's Hopf point, or None if its eigenvalue ``i omega`` is not the rightmost there.
 
-    The eigenvalues of every speed-dependent block at ``V`` are computed (the
-    constant blocks are known to be stable); the rightmost one must lie on
-    the imaginary axis (real part below :data:`_HOPF_CHECK` of its modulus)
-    and be Newton's ``i omega``. The mode takes that eigenvalue and Newton's
-    eigenvector (zero outside its block).
+    The eigenvalues of every block the search solves (``searched``) at ``V``
+    are computed (the others are known to be stable at every speed); the
+    rightmost one must lie on the imaginary axis (real part below
+    :data:`_HOPF_CHECK` of its modulus) and be Newton's ``i omega``. The mode
+    takes that eigenvalue and Newton's eigenvector (on ``states``, zero
+    elsewhere).
     """
     A = model.state_matrix(V)
-    var = [b for b in blocks if b.speed_dependent]
     best = None
-    for b in var:
+    for b in searched:
         w = np.linalg.eigvals(A[np.ix_(b.states, b.states)])
         k = int(np.argmax(w.real))
         if best is None or w[k].real > best.real:
@@ -520,12 +606,13 @@ def _hopf_mode(model: TruckModel, V: float, blocks: list, block: int, omega: flo
     if abs(lam.real) > _HOPF_CHECK * scale or abs(lam - 1j * omega) > 1e3 * _HOPF_CHECK * scale:
         return None
     full = np.zeros(A.shape[0], complex)
-    full[var[block].states] = vec
+    full[states] = vec
     return _mode(lam, full, np.diag(model.M), model.dof_names)
 
 
 def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol: float, max_iter: int = 60,
-               blocks_out: list | None = None, newton: bool = True, newton_out: list | None = None):
+               blocks_out: list | None = None, newton: bool = True, newton_out: list | None = None,
+               mass: np.ndarray | None = None):
     """:func:`onset` for one design with Python scalars (less overhead than the stacked bookkeeping).
 
     The same steps: blocks, the bracketing grid (four speeds per eigenvalue
@@ -537,10 +624,10 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
     the bracket with :func:`_refine`'s stopping rule. Returns
     ``(speed or None, evaluations, method)``, ``method`` one of ``"grid"``,
     ``"newton"``, ``"secant"``; ``blocks_out`` (a list) receives the decoupled blocks and
-    ``newton_out`` (a list) Newton's ``[block, omega, eigenvector]`` (the index among the
-    speed-dependent blocks, [rad/s], the block's states).
+    ``newton_out`` (a list) Newton's ``[searched blocks, block states, omega, eigenvector]``
+    (the blocks the search solved, the states of the one that crosses, [rad/s], on those states).
     """
-    search = StabilitySearch(parts)
+    search = StabilitySearch(parts, mass)
     if blocks_out is not None:
         blocks_out.extend(search.blocks)
     if search.const_real[0] >= 0.0:
@@ -594,7 +681,7 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
         root = _hopf_newton(subs[blk_b], a, b, ga, gb, lam_b, xtol)
         if root is not None:
             if newton_out is not None:
-                newton_out.extend([blk_b, root[2], root[3]])
+                newton_out.extend([search.varying, search.varying[blk_b].states, root[2], root[3]])
             return root[0], count + root[1], "newton"
     x0, g0, x1, g1 = a, ga, b, gb
     c = b
