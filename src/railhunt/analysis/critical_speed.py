@@ -651,11 +651,6 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
             best_g[better], best_lam[better], best_blk[better] = wk.real[better], wk[better], kb
         return best_g, best_lam, best_blk
 
-    def g(v: float) -> float:
-        nonlocal count
-        count += 1
-        return max(float(np.linalg.eigvals(A0 + Ai / v + Al * v).real.max()) for A0, Ai, Al in subs)
-
     grid = np.geomspace(lo, hi, grid_points)
     per_call = 4 if sum(A0.shape[0] for A0, _, _ in subs) <= 24 else 1
     prev = None
@@ -688,7 +683,7 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
     for _ in range(max_iter):
         sec = x1 - g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else np.nan
         c = sec if (np.isfinite(sec) and a < sec < b) else (a * gb - b * ga) / (gb - ga)
-        gc = g(c)
+        gc = float(rightmost(np.array([c]))[0][0])
         x0, g0, x1, g1 = x1, g1, c, gc
         if gc >= 0.0:
             b, gb = c, gc

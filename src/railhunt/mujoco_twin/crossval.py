@@ -417,8 +417,8 @@ def crossval_batch(
         """Twin runs, reference runs and their comparison for the runs ``idx``."""
         muj = _run_batch(batch, idx, 1)
         ref = simulate_batch(ref_model, speed_m_s, duration, h, X0[idx])
-        return [(int(i), ref.run(j), muj[j], {d: dof_comparison(ref.t, ref.run(j)[d], muj[j][d], t_start) for d in dofs})
-                for j, i in enumerate(idx)]
+        runs = [(int(i), ref.run(j), muj[j]) for j, i in enumerate(idx)]
+        return [(i, r, m, {d: dof_comparison(r.t, r[d], m[d], t_start) for d in dofs}) for i, r, m in runs]
 
     # before the runs: building the linearised twin swaps the process-wide mjcb_passive for a moment
     eig = compare_eigenvalues(p, speed_m_s, vehicle=veh)

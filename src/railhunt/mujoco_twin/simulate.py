@@ -530,10 +530,14 @@ class _Batch:
 
     def close(self) -> None:
         """Switch the models' wheel-rail blocks off again (the callback then leaves them alone)."""
-        from .callback import write_block
+        _switch_off(self.models)
 
-        for m, _cb in self.models.values():
-            write_block(m, enabled=False)
+
+def _switch_off(models: dict) -> None:
+    from .callback import write_block
+
+    for m, _cb in models.values():
+        write_block(m, enabled=False)
 
 
 def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every, integrator, variant,
@@ -581,8 +585,7 @@ def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every,
             state_to_data(models[float(V[i])][0], d, x0s[i], V[i], veh)
             mujoco.mj_getState(base, d, init[i], spec)
     except BaseException:
-        for m, _cb in models.values():
-            write_block(m, enabled=False)
+        _switch_off(models)
         raise
     return _Batch(veh, p, h, int(round(T / h)), k, V, x0s, models, init, integrator, variant)
 

@@ -83,10 +83,11 @@ def _csr(A: np.ndarray):
 def active_states(A: np.ndarray, f_pos: np.ndarray, f_row: np.ndarray, x0: np.ndarray) -> np.ndarray:
     """States of the decoupled blocks of ``x' = A x + B F(x)`` that ``x0`` excites, positions first.
 
-    Two coordinates are in one block if ``A`` (or the flange term, from
-    ``f_pos`` to ``f_row``) links their positions or rates. A block whose
-    states are all zero in every run of ``x0`` stays exactly at zero: no
-    entry of ``A`` feeds it from outside, and ``F(0) = 0``. The result lists
+    The blocks are :func:`railhunt.model.batch.decoupled_blocks` of the
+    pattern of ``A`` with the flange terms (from ``f_pos`` to ``f_row``)
+    added. A block whose states are all zero in every run of ``x0`` stays
+    exactly at zero: no entry of ``A`` feeds it from outside, and
+    ``F(0) = 0``. The result lists
     the excited coordinates ``q`` in order, then their rates ``n_dof + q``,
     so that the sub-system keeps the second-order form ``[q; q']``.
 
@@ -101,18 +102,14 @@ def active_states(A: np.ndarray, f_pos: np.ndarray, f_row: np.ndarray, x0: np.nd
     -------
     ndarray of int
     """
+    from ..model.batch import decoupled_blocks  # the blocks, found as the stability search finds them
+
+    pattern = A != 0
+    pattern[f_row, f_pos] = True
+    excited = np.abs(np.atleast_2d(x0)).max(axis=0) != 0
     d = A.shape[0] // 2
-    nz = A != 0
-    link = nz[:d, :d] | nz[:d, d:] | nz[d:, :d] | nz[d:, d:]
-    link[f_row % d, f_pos % d] = True
-    link |= link.T
-    x = np.abs(np.atleast_2d(x0)).max(axis=0)
-    reached = (x[:d] != 0) | (x[d:] != 0)
-    front = reached
-    while front.any():  # breadth-first from the excited coordinates through the couplings
-        front = link[front].any(axis=0) & ~reached
-        reached |= front
-    dofs = np.flatnonzero(reached)
+    parts = [b.states[: b.states.size // 2] for b in decoupled_blocks(pattern, pattern) if excited[b.states].any()]
+    dofs = np.sort(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
     return np.concatenate([dofs, dofs + d])
 
 
