@@ -323,28 +323,29 @@ def bench_twin(quick: bool) -> dict:
     except ImportError as exc:  # mujoco or numba missing: report, do not hide
         return {"skipped": str(exc)}
     return {"car": bt.bench_vehicle("car", 1000 if quick else 5000, 5 if quick else 7),
-            "rollout": bt.bench_rollout(4 if quick else 16, 0.2 if quick else 2.0, 1 if quick else 5),
+            "rollout": bt.bench_rollout(4 if quick else 16, 0.2 if quick else 2.0, 1 if quick else 7),
             "crossval_batch": bench_crossval_batch(quick)}
 
 
 def bench_crossval_batch(quick: bool) -> dict:
-    """``crossval_batch`` of 8 initial states (5 s each, as the crossval doc runs them; the truck at 0.75 V_cr) on 1 and 2 threads: wall clock,
-    medians of 5 (the whole call: reference batch, MuJoCo rollout, eigenvalues, comparisons)."""
+    """``crossval_batch`` of 8 initial states (5 s each, as the crossval doc runs them; the truck at 0.75 V_cr) on 1 and 2 threads: wall clock
+    of the whole call (reference batch, MuJoCo rollout, eigenvalues, comparisons), back-to-back pairs
+    (``benchmark_twin.paired_speedup``)."""
+    import benchmark_twin as bt
+
     from railhunt.mujoco_twin import crossval_batch
 
     V = 0.75 * critical_speed(railhunt.TruckModel()).speed_m_s
     inits = [{"Y_w1": 1e-3 * (1 + k % 4)} for k in range(4 if quick else 8)]
     T = 0.5 if quick else 5.0
-    times: dict[int, list[float]] = {1: [], 2: []}
     crossval_batch(None, V, 0.05, inits[:2], nthread=2)  # warm-up: compiled callback, models
-    for _ in range(2 if quick else 5):
-        for nt in (1, 2):
-            t0 = time.perf_counter()
-            crossval_batch(None, V, T, inits, nthread=nt)
-            times[nt].append(time.perf_counter() - t0)
-    med = {nt: float(np.median(v)) for nt, v in times.items()}
-    return {"runs": len(inits), "duration_s": T, "one_thread_s": med[1], "two_threads_s": med[2],
-            "speedup_2_threads": med[1] / med[2]}
+
+    def seconds(nt):
+        t0 = time.perf_counter()
+        crossval_batch(None, V, T, inits, nthread=nt)
+        return time.perf_counter() - t0
+
+    return {"runs": len(inits), "duration_s": T, **bt.paired_speedup(seconds, 2 if quick else 7)}
 
 
 def bench_nonlinear(quick: bool) -> dict:
@@ -374,6 +375,13 @@ def bench_nonlinear(quick: bool) -> dict:
 # --------------------------------------------------------------------------- report
 def _ms(s: float) -> str:
     return f"{s * 1e3:.2f} ms"
+
+
+def _pairs(r: dict) -> str:
+    """A paired speed-up: the median, the range over the pairs and the ratio of the medians."""
+    p = r["speedup_pairs"]
+    return (f"{r['speedup_2_threads']:.2f}x (median of {len(p)} pairs, {min(p):.2f}–{max(p):.2f}; ratio of "
+            f"medians {r['speedup_of_medians']:.2f}x)")
 
 
 def _verdict(ok: bool) -> str:
@@ -495,14 +503,17 @@ def markdown(res: dict) -> str:
               f"`mj_step` ({car['bare_steps_per_s']:.3g} steps/s, medians of {car['repeats']}) | ≥ 0.5: "
               f"{_verdict(car['numba_ratio'] >= 0.5)} |",
               f"| {ro['nbatch']} truck runs of {ro['duration_s']:g} s, `mujoco.rollout` (numba callback) | "
-              f"{ro['run_steps_per_s_2_threads']:.3g} run-steps/s on 2 threads | {ro['speedup_2_threads']:.2f}x one "
+              f"{ro['run_steps_per_s_2_threads']:.3g} run-steps/s on 2 threads | {_pairs(ro)} one "
               f"thread ({ro['run_steps_per_s_1_thread']:.3g}) | ≥ 1.8x: {_verdict(ro['speedup_2_threads'] >= 1.8)} |"]
         cb = tw.get("crossval_batch")
         if cb:
             L.append(f"| `crossval_batch`: {cb['runs']} runs of {cb['duration_s']:g} s compared (reference batch, "
-                     f"MuJoCo rollout, comparisons), wall clock | {cb['two_threads_s']:.2f} s on 2 threads | "
-                     f"{cb['speedup_2_threads']:.2f}x one thread ({cb['one_thread_s']:.2f} s) | ≥ 1.8x: "
+                     f"MuJoCo rollout, eigenvalues, comparisons), wall clock | {cb['two_threads_s']:.2f} s on 2 "
+                     f"threads | {_pairs(cb)} one thread ({cb['one_thread_s']:.2f} s) | ≥ 1.8x: "
                      f"{_verdict(cb['speedup_2_threads'] >= 1.8)} |")
+        L += ["", "Two-thread speed-ups are medians over back-to-back pairs of a one-thread and a two-thread run "
+                  "(the order alternating): this VM's throughput drifts by up to 2x over minutes, and a pair sees "
+                  "one state of it. The ratio of the medians is given beside."]
     for key, title in (("mujoco", "MuJoCo twin"), ("render", "Rendering")):
         L += ["", f"## {title}", ""]
         d = res.get(key) or {}

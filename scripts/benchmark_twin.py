@@ -15,7 +15,8 @@ Prints JSON:
   struct-offset probe and numba's cache load of the ``cfunc``) and getting it
   (``fast.passive_pointer()``); target < 1 s;
 - ``rollout``: run-steps/s of ``simulate_batch_mujoco`` on 1 and 2 threads
-  and the speed-up (target 1.8x on 2 threads; needs two idle cores).
+  and the speed-up, the median over back-to-back pairs (:func:`paired_speedup`;
+  target 1.8x on 2 threads; needs two idle cores).
 
 Kept apart from scripts/benchmark.py (the reference engine's benchmark).
 """
@@ -113,20 +114,68 @@ def bench_first_call() -> dict:
             "first_call_s": float(out[0]) + float(out[1]), "target_s": 1.0}
 
 
+def paired_speedup(seconds, pairs: int) -> dict:
+    """Speed-up of two threads over one from ``pairs`` back-to-back pairs of runs.
+
+    ``seconds(nthread)`` times one run [s]. The two runs of a pair follow
+    each other (the order alternates from pair to pair), so each pair sees
+    the host in one state: this VM's throughput drifts by up to 2x over
+    minutes, which a ratio of medians taken over separate runs would mix in.
+    The speed-up is the median of the pairs' ratios; the ratio of the
+    medians is reported beside it.
+
+    Returns
+    -------
+    dict
+        ``one_thread_s``, ``two_threads_s`` (medians [s]), ``speedup_2_threads`` (median of the pair ratios),
+        ``speedup_pairs`` (each pair's ratio), ``speedup_of_medians``, ``pairs``.
+    """
+    times: dict[int, list[float]] = {1: [], 2: []}
+    steal: dict[int, list[float]] = {1: [], 2: []}
+    for k in range(pairs):
+        for nt in ((1, 2) if k % 2 == 0 else (2, 1)):
+            s0 = cpu_ticks()
+            times[nt].append(seconds(nt))
+            s1 = cpu_ticks()
+            if s0 and s1 and s1[1] > s0[1]:
+                steal[nt].append(100.0 * (s1[0] - s0[0]) / (s1[1] - s0[1]))
+    ratios = [a / b for a, b in zip(times[1], times[2])]
+    med = {nt: statistics.median(v) for nt, v in times.items()}
+    return {"pairs": pairs, "one_thread_s": med[1], "two_threads_s": med[2],
+            "speedup_2_threads": statistics.median(ratios), "speedup_pairs": ratios,
+            "speedup_of_medians": med[1] / med[2],
+            "steal_percent": {f"{nt}_thread{'s' if nt > 1 else ''}": (statistics.median(v) if v else None)
+                              for nt, v in steal.items()}}
+
+
+def cpu_ticks() -> tuple[int, int] | None:
+    """``(steal, total)`` clock ticks of all CPUs from ``/proc/stat`` (Linux; ``None`` elsewhere): the share of
+    time the hypervisor gave this VM's virtual CPUs to others."""
+    try:
+        f = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (f[7] if len(f) > 7 else 0), sum(f[:8])
+
+
 def bench_rollout(nbatch: int, duration: float, repeats: int) -> dict:
+    """``simulate_batch_mujoco`` of ``nbatch`` truck runs on 1 and 2 threads (time of ``mujoco.rollout`` itself,
+    as the runs' ``info`` gives it), ``repeats`` pairs (:func:`paired_speedup`)."""
     from railhunt.mujoco_twin.simulate import simulate_batch_mujoco
     from railhunt.simulation import initial_state
 
     x0s = np.stack([initial_state({"Y_w1": 1e-3 * (1 + i % 5)}) for i in range(nbatch)])
     simulate_batch_mujoco(None, 20.0, 0.01, 1e-3, x0s[:2], nthread=2)  # warm up
-    rates: dict[int, list[float]] = {1: [], 2: []}
-    for _ in range(repeats):
-        for nt in (1, 2):
-            r = simulate_batch_mujoco(None, 20.0, duration, 1e-3, x0s, nthread=nt, record_every=100)
-            rates[nt].append(r[0].info["run_steps_per_s"])
-    med = {nt: statistics.median(v) for nt, v in rates.items()}
-    return {"nbatch": nbatch, "duration_s": duration, "repeats": repeats, "run_steps_per_s_1_thread": med[1],
-            "run_steps_per_s_2_threads": med[2], "speedup_2_threads": med[2] / med[1], "target_speedup": 1.8}
+    n_run_steps = nbatch * round(duration / 1e-3)
+
+    def seconds(nt):
+        r = simulate_batch_mujoco(None, 20.0, duration, 1e-3, x0s, nthread=nt, record_every=100)
+        return n_run_steps / r[0].info["run_steps_per_s"]
+
+    res = paired_speedup(seconds, repeats)
+    return {"nbatch": nbatch, "duration_s": duration, "repeats": repeats,
+            "run_steps_per_s_1_thread": n_run_steps / res["one_thread_s"],
+            "run_steps_per_s_2_threads": n_run_steps / res["two_threads_s"], **res, "target_speedup": 1.8}
 
 
 def main(argv=None) -> int:
@@ -139,7 +188,7 @@ def main(argv=None) -> int:
     res["step"] = bench_step(2000 if q else 20000, 3 if q else 7)
     res["car_step"] = bench_vehicle("car", 1000 if q else 5000, 5 if q else 7)
     res["first_call"] = bench_first_call()
-    res["rollout"] = bench_rollout(4 if q else 16, 0.2 if q else 2.0, 1 if q else 5)
+    res["rollout"] = bench_rollout(4 if q else 16, 0.2 if q else 2.0, 1 if q else 7)
     print(json.dumps(res, indent=2))
     return 0
 

@@ -98,3 +98,24 @@ def test_time_step_limit_is_real(model):
 def test_max_stable_step_matches_rk4_real_axis():
     # RK4's real-axis limit is 2.785...
     assert max_stable_step(np.array([-1.0])) == pytest.approx(2.785293563405, rel=1e-6)
+
+
+def test_stability_function_is_the_series_of_the_tableau():
+    # R(z) = 1 + z b^T (I - zA)^-1 1 summed as a geometric series of the tableau (independent of the stored
+    # polynomial), for RK4 and Euler, at points inside and outside the stability region
+    z = np.array([0.3 + 0.2j, -1.5, 2j, -2.7 + 0.4j, 1e-3, -4.0 - 3.0j])
+    for tab in (RK4, EULER):
+        s = tab.stages
+        series = 1 + z * np.array([tab.b @ np.linalg.solve(np.eye(s) - zi * tab.A, np.ones(s)) for zi in z])
+        np.testing.assert_allclose(stability_function(tab, z), series, rtol=1e-14)
+
+
+def test_max_stable_step_is_conjugate_symmetric_and_bounded_by_the_imaginary_axis():
+    lam = -0.05 + 1.0j  # a lightly damped mode: near RK4's imaginary-axis limit 2 sqrt(2)
+    one = max_stable_step(np.array([lam]))
+    assert max_stable_step(np.array([lam.conjugate()])) == one  # the lower one alone is not dropped
+    assert max_stable_step(np.array([lam, lam.conjugate(), -1.0])) == min(one, max_stable_step(np.array([-1.0])))
+    assert 2.0 < one < 2 * np.sqrt(2) + 0.2
+    # the step found is the boundary: |R| <= 1 just inside, > 1 just outside
+    assert abs(stability_function(RK4, 0.999 * one * lam)) <= 1.0
+    assert abs(stability_function(RK4, 1.001 * one * lam)) > 1.0

@@ -180,6 +180,8 @@ def test_crossval_batch_equals_crossval_run_by_run():
         for d in ("Y_w1", "psi_w1", "Y_t"):
             assert b[d]["nrms"] == pytest.approx(one[d]["nrms"], rel=1e-6, abs=1e-12)
         np.testing.assert_allclose(b.mujoco.states, one.mujoco.states, rtol=0, atol=1e-15)
+        # the eigenvalues, compared on the calling thread while the chunks roll out, are those of crossval
+        assert [e["mujoco"] for e in b.eigen] == pytest.approx([e["mujoco"] for e in one.eigen], rel=1e-12)
 
 
 def test_threaded_batches_share_the_callback_and_give_it_back():
@@ -206,6 +208,79 @@ def test_threaded_batches_share_the_callback_and_give_it_back():
     assert mujoco.get_mjcb_passive() is None
     for k in range(5):
         np.testing.assert_array_equal(runs[k].states, whole[k].states)
+
+
+@pytest.mark.parametrize("nthread", [1, 2])
+def test_crossval_batch_step_check_is_the_error_and_gives_the_callback_back(nthread, tmp_path, monkeypatch):
+    """A step far above the RK4 limit: crossval_batch raises the step check's error (made beside the runs on
+    two threads, before them on one), not a divergence of a run, and leaves mjcb_passive as it was."""
+    import mujoco
+
+    from railhunt.errors import StabilityError
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs a divergence warning to ./MUJOCO_LOG.TXT
+    with pytest.raises(StabilityError, match="stability limit"):
+        mt.crossval_batch(None, 12.0, 1.0, [{"Y_w1": 1e-3 * (k + 1)} for k in range(4)], dt=0.05, nthread=nthread)
+    assert mujoco.get_mjcb_passive() is None
+
+
+def test_models_built_and_linearised_beside_a_running_batch_leave_its_forces_alone():
+    """build_model and the twin's linearisation, over and over on this thread while a batch rolls out on
+    another: the batch's runs equal those of the batch run alone (the compiled callback is never taken out
+    from under them), every eigenvalue set equals the one computed alone, and mjcb_passive is given back."""
+    import sys
+    import threading
+
+    import mujoco
+
+    from railhunt.simulation import initial_state
+
+    sm = sys.modules["railhunt.mujoco_twin.simulate"]
+    X0 = np.stack([initial_state({"Y_w1": 1e-3 * (k + 1)}) for k in range(4)])
+    alone = mt.simulate_batch_mujoco(None, 30.0, 1.0, 1e-3, X0, nthread=1)
+    eig_alone = mt.eigenvalues_mujoco(None, 30.0)
+    b = sm._prepare_batch(None, 30.0, 1.0, 1e-3, X0, 1, 1, "rk4", "geometric", None)
+    out: dict = {}
+    try:
+        th = threading.Thread(target=lambda: out.update(runs=sm._run_batch(b, range(len(X0)), 1)))
+        th.start()
+        eigs = []
+        while th.is_alive():
+            mt.build_model(None)
+            eigs.append(mt.eigenvalues_mujoco(None, 30.0))
+        th.join()
+    finally:
+        b.close()
+    assert mujoco.get_mjcb_passive() is None
+    assert len(eigs) >= 3  # the linearisations did overlap the rollout
+    for e in eigs:
+        np.testing.assert_array_equal(e, eig_alone)
+    for k in range(len(X0)):
+        np.testing.assert_array_equal(out["runs"][k].states, alone[k].states)
+
+
+def test_python_callback_is_refused_while_compiled_runs_use_mjcb_passive():
+    """The pure-Python callback belongs to one model: installing it while the shared compiled one is in use
+    (here by a run on another thread) is a one-line error that leaves the pointer alone; alone it installs."""
+    import mujoco
+
+    from railhunt.errors import RailhuntError
+    from railhunt.mujoco_twin.passive import numba_installed
+
+    cb = mt.WheelRailCallback(mt.build_model(None), 20.0, backend="python")
+    with numba_installed():
+        shared = mujoco.get_mjcb_passive()
+        with pytest.raises(RailhuntError, match="cannot be installed while compiled twin runs"):
+            with cb.installed():
+                pass
+        assert mujoco.get_mjcb_passive() is shared
+        with numba_installed():  # nested: still the same, still in place after the inner block
+            assert mujoco.get_mjcb_passive() is shared
+        assert mujoco.get_mjcb_passive() is shared
+    assert mujoco.get_mjcb_passive() is None
+    with cb.installed():
+        assert mujoco.get_mjcb_passive() is not None
+    assert mujoco.get_mjcb_passive() is None
 
 
 def test_bump_stop_in_the_twin_equals_the_reference(tmp_path):

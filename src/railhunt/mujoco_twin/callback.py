@@ -53,6 +53,7 @@ from ..wheel_rail import LINEAR_KALKER, ContactForces, Creepages, CreepLaw, Line
 from .kinematics import contact_creepages, contact_geometry, contact_wrench
 from .mjcf import BLOCK, BLOCK_PARAMS, MAGIC, N_HEAD, SIDES, WHEELSET_SLOT0, block_size
 from .model import params_from_model
+from .passive import numba_installed, python_installed
 
 __all__ = ["WheelRailCallback", "BACKENDS", "compiled_available", "write_block", "spin_joint_addresses",
            "model_wheelsets"]
@@ -265,16 +266,17 @@ class WheelRailCallback:
         """
         if self._active:
             raise RailhuntError("this wheel-rail callback is already installed")
-        fn = self.pointer
-        self._previous = mujoco.get_mjcb_passive()
+        # the compiled callback is shared by every model and thread (counted installs); the Python one is
+        # this model's own
+        install = numba_installed() if self.backend == "numba" else python_installed(self.pointer)
         self._active = True
         write_block(self.model, self.speed_m_s, enabled=True)
         try:
-            mujoco.set_mjcb_passive(fn)
-            yield self
+            with install as previous:
+                self._previous = previous  # the Python callback passes other models on to it
+                yield self
         finally:
             write_block(self.model, enabled=False)
-            mujoco.set_mjcb_passive(self._previous)
             self._previous = None
             self._active = False
 

@@ -379,10 +379,11 @@ def crossval_batch(
 
     The reference runs are stacked RK4 (:func:`railhunt.simulation.simulate_batch`), the MuJoCo runs
     ``mujoco.rollout`` (numba callback, Kalker's linear law; each run equals :func:`simulate_mujoco` bit for
-    bit). On ``nthread`` > 1 the runs are cut into ``2 nthread`` chunks, each rolled out, integrated by the
-    reference and compared on a thread of its own, so that one chunk's comparisons overlap another's
-    rollout. The eigenvalue comparison is made once and shared; critical speeds are not compared
-    (:func:`crossval` does that).
+    bit). On ``nthread`` > 1 the twin's runs go in small chunks to a pool of ``nthread`` threads while the
+    calling thread makes the step checks, the eigenvalue comparison and the reference runs and compares each
+    chunk as it comes in (:func:`_overlapped`): the whole call, not only the MuJoCo part, spreads over the
+    cores. The eigenvalues are shared by the runs; critical speeds are not compared (:func:`crossval` does
+    that).
 
     Parameters
     ----------
@@ -398,11 +399,10 @@ def crossval_batch(
     list of CrossvalResult
         In the order of ``initials``.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     from ..model import VehicleModel
-    from ..simulation import safe_time_step, simulate_batch
-    from .simulate import _prepare_batch, _run_batch
+    from ..simulation import _check_step, simulate_batch
+    from .passive import numba_installed
+    from .simulate import _check_steps, _prepare_batch, _run_batch
 
     veh, p, h, dofs = _comparison_setup(params, dt, dofs, vehicle)
     if not initials:
@@ -410,29 +410,35 @@ def crossval_batch(
     nt = int(nthread)
     ref_model = VehicleModel(p, vehicle=veh)
     X0 = np.stack([initial_state(i, ref_model) for i in initials])
-    batch = _prepare_batch(p, speed_m_s, duration, h, X0, nt, 1, "rk4", "geometric", veh)
-    safe_time_step(ref_model, speed_m_s)  # the reference's step check, once (cached for the chunks)
 
-    def compared(idx):
-        """Twin runs, reference runs and their comparison for the runs ``idx``."""
-        muj = _run_batch(batch, idx, 1)
-        ref = simulate_batch(ref_model, speed_m_s, duration, h, X0[idx])
-        runs = [(int(i), ref.run(j), muj[j]) for j, i in enumerate(idx)]
-        return [(i, r, m, {d: dof_comparison(r.t, r[d], m[d], t_start) for d in dofs}) for i, r, m in runs]
+    def checked():
+        """Both engines' RK4 step checks (they raise before any result is used) and the eigenvalue comparison."""
+        _check_steps(batch.models, h, "rk4", veh)
+        _check_step(ref_model, float(speed_m_s), h)
+        return compare_eigenvalues(p, speed_m_s, vehicle=veh)
 
-    # before the runs: building the linearised twin swaps the process-wide mjcb_passive for a moment
-    eig = compare_eigenvalues(p, speed_m_s, vehicle=veh)
-    try:
-        if nt == 1:
-            done = compared(np.arange(len(initials)))
-        else:
-            # chunks of runs on nt threads: one thread's comparisons (Python) run while another's rollout (C,
-            # without the GIL) goes on, so the whole call, not only the MuJoCo part, spreads over the cores
-            chunks = [c for c in np.array_split(np.arange(len(initials)), min(len(initials), 2 * nt)) if c.size]
-            with ThreadPoolExecutor(max_workers=nt) as pool:
-                done = [row for f in [pool.submit(compared, c) for c in chunks] for row in f.result()]
-    finally:
-        batch.close()
+    def compared(idx, muj, ref):
+        """``(run, reference response, MuJoCo response, comparison by DOF)`` of the runs ``idx``."""
+        rows = []
+        for j, i in enumerate(idx):
+            r, m = ref.run(int(i)), muj[j]
+            rows.append((int(i), r, m, {d: dof_comparison(r.t, r[d], m[d], t_start) for d in dofs}))
+        return rows
+
+    runs = np.arange(len(initials))
+    # one install of the compiled callback for the whole call: the threads share it, and building the
+    # linearised twin for the checks and the eigenvalues leaves it in place (railhunt.mujoco_twin.passive)
+    with numba_installed():
+        batch = _prepare_batch(p, speed_m_s, duration, h, X0, nt, 1, "rk4", "geometric", veh, check_steps=False)
+        try:
+            if nt == 1:
+                eig = checked()
+                done = compared(runs, _run_batch(batch, runs, 1), simulate_batch(ref_model, speed_m_s, duration, h, X0))
+            else:
+                done, eig = _overlapped(batch, runs, nt, checked,
+                                        lambda: simulate_batch(ref_model, speed_m_s, duration, h, X0), compared)
+        finally:
+            batch.close()
     out = []
     for k, r_ref, r_muj, rows in sorted(done, key=lambda row: row[0]):
         init = initials[k]
@@ -440,6 +446,33 @@ def crossval_batch(
                                   r_ref, r_muj, getattr(p, "name", "custom"), t_start=float(t_start), eigen=eig,
                                   critical=None, vehicle=veh.name, target_dofs=target_dofs(veh)))
     return out
+
+
+def _overlapped(batch, runs: np.ndarray, nt: int, checked, reference, compared) -> tuple[list, Any]:
+    """:func:`crossval_batch`'s work on ``nt`` threads: the twin's runs in small chunks on a pool (C, without
+    the GIL), while this thread makes the checks and the reference runs and then compares each chunk as it
+    comes in.
+
+    Small chunks (up to ``8 nt``) keep the cores evenly loaded when the host slows one of them. A failed
+    check cancels the chunks not yet begun and is the error raised. Returns the comparison rows (in the order
+    the chunks came in) and ``checked()``'s result.
+    """
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    from .simulate import _run_batch
+
+    chunks = [c for c in np.array_split(runs, min(runs.size, 8 * nt)) if c.size]
+    with ThreadPoolExecutor(max_workers=nt) as pool:
+        futures = {pool.submit(_run_batch, batch, c, 1): c for c in chunks}
+        try:
+            eig = checked()
+            ref = reference()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+        done = [row for f in as_completed(futures) for row in compared(futures[f], f.result(), ref)]
+    return done, eig
 
 
 def _comparison_setup(params, dt, dofs, vehicle):

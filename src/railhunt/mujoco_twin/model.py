@@ -24,6 +24,7 @@ from ..model.geometry import body_origin, spring_elements
 from ..parameters import ParameterSet
 from ..resources import model_dir, model_file
 from ..vehicles import Vehicle, Wheelset, load_vehicle, vehicle_parameters
+from .passive import held_off
 from .mjcf import (
     BLOCK,
     TENDON_SEPARATION,
@@ -247,17 +248,16 @@ def build_model(params: ParameterSet | None = None, **kw) -> mujoco.MjModel:
 
     The compiler evaluates the dynamics once; any ``mjcb_passive`` installed
     by someone else is held off (and restored) so that it cannot act on, or
-    fail on, the model being compiled.
+    fail on, the model being compiled. railhunt's compiled callback stays
+    (:func:`railhunt.mujoco_twin.passive.held_off`): twin runs on other
+    threads keep their wheel-rail forces.
     """
     spec = build_spec(params, **kw)
-    previous = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)
-    try:
-        return spec.compile()
-    except ValueError as exc:  # MuJoCo compiler error
-        raise RailhuntError(f"MuJoCo could not compile the model: {str(exc).strip().splitlines()[0]}") from None
-    finally:
-        mujoco.set_mjcb_passive(previous)
+    with held_off():
+        try:
+            return spec.compile()
+        except ValueError as exc:  # MuJoCo compiler error
+            raise RailhuntError(f"MuJoCo could not compile the model: {str(exc).strip().splitlines()[0]}") from None
 
 
 def params_from_model(m: mujoco.MjModel) -> dict[str, float]:

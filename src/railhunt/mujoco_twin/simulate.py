@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import threading
 import time
 from typing import Any, Sequence
 
@@ -22,6 +20,7 @@ from ..vehicles import Vehicle, load_vehicle
 from ..wheel_rail import LINEAR_KALKER, CreepLaw
 from .callback import WheelRailCallback, spin_joint_addresses
 from .model import INTEGRATORS, build_model, model_parameters, params_from_model
+from .passive import numba_installed
 
 __all__ = [
     "simulate_mujoco",
@@ -481,37 +480,6 @@ def benchmark(
 
 
 # ------------------------------------------------------------ batched runs
-_PASSIVE_LOCK = threading.Lock()
-_PASSIVE_USERS = 0
-_PASSIVE_PREVIOUS: Any = None
-
-
-@contextlib.contextmanager
-def _numba_passive_installed():
-    """The numba wheel-rail callback as ``mjcb_passive`` while any batch runs (threads may overlap: the first
-    installs it, the last puts back what was there).
-
-    ``mjcb_passive`` is one pointer for the whole process: nothing else may set it while batches run (for
-    example :func:`~railhunt.mujoco_twin.build_model`, which clears it for a moment).
-    """
-    global _PASSIVE_USERS, _PASSIVE_PREVIOUS
-    from .fast import passive_pointer
-
-    with _PASSIVE_LOCK:
-        if _PASSIVE_USERS == 0:
-            _PASSIVE_PREVIOUS = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(passive_pointer().ctypes)
-        _PASSIVE_USERS += 1
-    try:
-        yield
-    finally:
-        with _PASSIVE_LOCK:
-            _PASSIVE_USERS -= 1
-            if _PASSIVE_USERS == 0:
-                mujoco.set_mjcb_passive(_PASSIVE_PREVIOUS)
-                _PASSIVE_PREVIOUS = None
-
-
 @dataclasses.dataclass
 class _Batch:
     """Models and initial MuJoCo states of a batch of twin runs (:func:`_prepare_batch`)."""
@@ -541,9 +509,10 @@ def _switch_off(models: dict) -> None:
 
 
 def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every, integrator, variant,
-                   vehicle) -> _Batch:
-    """Check the arguments of :func:`simulate_batch_mujoco`, build one model per speed (its RK4 step checked,
-    its wheel-rail block switched on) and the runs' initial MuJoCo states."""
+                   vehicle, check_steps: bool = True) -> _Batch:
+    """Check the arguments of :func:`simulate_batch_mujoco`, build one model per speed (its wheel-rail block
+    switched on) and the runs' initial MuJoCo states; with ``check_steps`` also the models' RK4 steps
+    (:func:`_check_steps`: a caller that checks them itself, beside the runs, passes False)."""
     import copy
 
     from .callback import write_block
@@ -571,13 +540,10 @@ def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every,
         for v in np.unique(V):
             m = copy.copy(base)
             cb = WheelRailCallback(m, float(v), backend="numba")
-            if integrator == "rk4":
-                limit = safe_time_step_mujoco(m, float(v), backend="numba", vehicle=veh)
-                if h > limit:
-                    raise StabilityError(f"dt = {h:g} s is above the twin's RK4 stability limit {limit:.3g} s at "
-                                         f"V = {v:g} m/s")
             write_block(m, float(v), enabled=True)
             models[float(v)] = (m, cb)
+        if check_steps:
+            _check_steps(models, h, integrator, veh)
         spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         init = np.empty((nb, mujoco.mj_stateSize(base, spec)))
         d = mujoco.MjData(base)
@@ -588,6 +554,21 @@ def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every,
         _switch_off(models)
         raise
     return _Batch(veh, p, h, int(round(T / h)), k, V, x0s, models, init, integrator, variant)
+
+
+def _check_steps(models: dict, dt: float, integrator: str, vehicle: Vehicle) -> None:
+    """Raise :class:`StabilityError` if ``dt`` [s] is above the RK4 stability limit of a batch's model at its
+    speed (``models`` as :class:`_Batch` holds them; other integrators are not checked)."""
+    import copy
+
+    if integrator != "rk4":
+        return
+    for v, (m, _cb) in models.items():
+        # on a copy: the linearisation switches its model's block on and off, and the runs may be going on
+        limit = safe_time_step_mujoco(copy.copy(m), v, backend="numba", vehicle=vehicle)
+        if dt > limit:
+            raise StabilityError(f"dt = {dt:g} s is above the twin's RK4 stability limit {limit:.3g} s at "
+                                 f"V = {v:g} m/s")
 
 
 def _run_batch(b: _Batch, idx: Sequence[int], nthread: int) -> list[TimeResponse]:
@@ -603,7 +584,7 @@ def _run_batch(b: _Batch, idx: Sequence[int], nthread: int) -> list[TimeResponse
     ov = oq + m0.nq
     datas = [mujoco.MjData(m0) for _ in range(nthread)]
     t0 = time.perf_counter()
-    with _numba_passive_installed(), rollout.Rollout(nthread=nthread if nthread > 1 else 0) as ro:
+    with numba_installed(), rollout.Rollout(nthread=nthread if nthread > 1 else 0) as ro:
         states, _sens = ro.rollout([b.models[float(b.speeds[i])][0] for i in idx], datas, b.init[idx], nstep=n)
     wall = time.perf_counter() - t0
     steps = list(range(0, n + 1, k))

@@ -15,6 +15,22 @@ import numpy as np
 __all__ = ["ButcherTableau", "RK4", "EULER", "rk_step", "integrate_fixed", "stability_function", "max_stable_step"]
 
 
+def stability_polynomial(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Coefficients ``c_0 .. c_s`` of an explicit method's ``R(z) = sum_k c_k z^k``.
+
+    ``R(z) = 1 + z b^T (I - z A)^{-1} 1`` and, ``A`` being strictly lower
+    triangular, ``(I - z A)^{-1} = sum_{k < s} (z A)^k``: so ``c_0 = 1`` and
+    ``c_k = b^T A^(k-1) 1``. For RK4: ``1, 1, 1/2, 1/6, 1/24``.
+    """
+    s = len(b)
+    c = [1.0]
+    Ak_ones = np.ones(s)
+    for _ in range(s):
+        c.append(float(b @ Ak_ones))
+        Ak_ones = A @ Ak_ones
+    return np.array(c)
+
+
 @dataclass(frozen=True)
 class ButcherTableau:
     """Coefficients of an explicit Runge-Kutta method.
@@ -40,6 +56,8 @@ class ButcherTableau:
     # the nonzero coefficients by stage, set in __post_init__ (the stepping loop skips the zeros)
     _rows: tuple = field(init=False, repr=False, compare=False)
     _weights: tuple = field(init=False, repr=False, compare=False)
+    # coefficients of the stability polynomial R(z), highest power first (stability_function's Horner scheme)
+    _poly: tuple = field(init=False, repr=False, compare=False)
 
     @property
     def stages(self) -> int:
@@ -51,6 +69,7 @@ class ButcherTableau:
         weights = tuple((i, float(bi)) for i, bi in enumerate(self.b) if bi != 0.0)
         object.__setattr__(self, "_rows", rows)
         object.__setattr__(self, "_weights", weights)
+        object.__setattr__(self, "_poly", tuple(reversed(stability_polynomial(self.A, self.b))))
 
 
 #: The classical fourth-order Runge-Kutta method of Appendix A.
@@ -137,17 +156,16 @@ def integrate_fixed(
 def stability_function(tableau: ButcherTableau, z: np.ndarray) -> np.ndarray:
     """``R(z) = 1 + z b^T (I - z A)^{-1} 1`` evaluated for an explicit method.
 
-    For RK4 this is ``1 + z + z^2/2 + z^3/6 + z^4/24``.
+    For RK4 this is ``1 + z + z^2/2 + z^3/6 + z^4/24``. The polynomial's
+    coefficients (:func:`stability_polynomial`) are computed once per
+    tableau; ``R`` is evaluated by Horner's scheme.
     """
     z = np.asarray(z, complex)
-    s = tableau.stages
-    # explicit: (I - zA)^{-1} = sum_k (zA)^k, k < s
-    out = np.ones_like(z)
-    Ak = np.eye(s)
-    ones = np.ones(s)
-    for k in range(s):
-        out = out + z ** (k + 1) * (tableau.b @ Ak @ ones)
-        Ak = Ak @ tableau.A
+    coef = tableau._poly
+    out = np.full_like(z, coef[0])
+    for c in coef[1:]:
+        out *= z
+        out += c
     return out
 
 
@@ -161,6 +179,9 @@ def max_stable_step(eigenvalues: np.ndarray, tableau: ButcherTableau = RK4, grow
     """
     lam = np.asarray(eigenvalues, complex)
     lam = lam[lam.real < 0]
+    # R has real coefficients, so |R(conj z)| = |R(z)| (exactly, in floating point too): fold onto the upper
+    # half-plane, and a conjugate pair (a real matrix's eigenvalues come in exact pairs) is checked once
+    lam = np.unique(np.where(lam.imag < 0, lam.conj(), lam))
     if lam.size == 0:
         return float("inf")
     # dimensionless ray parameter r = h |lambda|; RK methods' regions lie within |z| < 10
