@@ -571,7 +571,7 @@ def _check_steps(models: dict, dt: float, integrator: str, vehicle: Vehicle) -> 
                                  f"V = {v:g} m/s")
 
 
-def _run_batch(b: _Batch, idx: Sequence[int], nthread: int) -> list[TimeResponse]:
+def _run_batch(b: _Batch, idx: "Sequence[int] | np.ndarray", nthread: int) -> list[TimeResponse]:
     """The runs ``idx`` of a prepared batch through ``mujoco.rollout`` on ``nthread`` threads (thread-safe:
     several calls may run at once, each with its own data)."""
     from mujoco import rollout
