@@ -162,21 +162,26 @@ def test_no_backend_through_render_simulation(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_bad_user_backend_is_one_line():
+def test_bad_user_backend_is_one_line(tmp_path):
+    """MUJOCO_GL set by the user to a backend that is not installed: a one-line error naming it, and no file.
+    PyOpenGL 3 fails at ``import mujoco`` (import_mujoco's error), PyOpenGL 4 only when the renderer opens its
+    context (render's error): either way the user sees one line."""
     if R.probe_backend("osmesa")[0]:
         pytest.skip("OSMesa is installed here")
-    code = """
+    code = f"""
         import sys
         from railhunt.errors import RailhuntError
-        from railhunt.render.backend import import_mujoco
+        import railhunt.render as R
         try:
-            import_mujoco()
+            R.render_simulation(None, 25.0, 0.2, out={str(tmp_path / 'v.mp4')!r}, width=64, height=36)
         except RailhuntError as exc:
             print(exc, file=sys.stderr)
             sys.exit(2)
         """
     r = _run(code, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM=None)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "MUJOCO_GL='osmesa'" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(
