@@ -356,20 +356,17 @@ def speed_section(p=None) -> list[str]:
             out.append(f"| with {k} wheel-rail callback | {b[f'{k}_steps_per_s']:.0f} | {b[f'{k}_ratio']:.2f} |")
     out.append(f"\nTarget: callback run at least 50 % of bare: {'met' if b['meets_target'] else 'NOT met'}. "
                "The numba callback is a `cfunc` loaded from numba's cache; no C compiler is used.")
-    from railhunt.mujoco_twin.simulate import simulate_batch_mujoco
-
-    x0s = np.stack([railhunt.simulation.initial_state({"Y_w1": 1e-3 * (1 + i % 4)}) for i in range(8)])
-    rates = {}
-    for nt in (1, 2):
-        rates[nt] = max(simulate_batch_mujoco(p, 20.0, 1.0, 1e-3, x0s, nthread=nt, record_every=100)[0].info["run_steps_per_s"]
-                        for _ in range(3))
-    out.append(f"\nBatched twin runs (`simulate_batch_mujoco`: `mujoco.rollout`, numba callback, 8 runs x 1000 steps, "
-               f"best of 3): {rates[1]:.0f} run-steps/s on 1 thread, {rates[2]:.0f} on 2 threads, "
-               f"{rates[2] / rates[1]:.2f}x (target 1.8x; load average {os.getloadavg()[0]:.1f} on "
-               f"{os.cpu_count()} cores when measured).")
     import runpy
 
-    car = runpy.run_path(str(ROOT / "scripts" / "benchmark_twin.py"), run_name="not_main")["bench_vehicle"]("car")
+    bt = runpy.run_path(str(ROOT / "scripts" / "benchmark_twin.py"), run_name="not_main")
+    ro = bt["bench_rollout"](8, 1.0, 5)
+    out.append(f"\nBatched twin runs (`simulate_batch_mujoco`: `mujoco.rollout`, numba callback, 8 runs x 1000 steps; "
+               f"`scripts/benchmark_twin.py`, medians over {ro['pairs']} back-to-back pairs of a one- and a "
+               f"two-thread run): {ro['run_steps_per_s_1_thread']:.0f} run-steps/s on 1 thread, "
+               f"{ro['run_steps_per_s_2_threads']:.0f} on 2 threads, {ro['speedup_2_threads']:.2f}x "
+               f"(pairs {min(ro['speedup_pairs']):.2f}–{max(ro['speedup_pairs']):.2f}; target 1.8x; load average "
+               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores when measured).")
+    car = bt["bench_vehicle"]("car")
     out.append(f"\nThe car ({car['n_dof']} DOF, {car['nv']} MuJoCo DOFs with the spin hinges; "
                f"`scripts/benchmark_twin.py`, medians of {car['repeats']} interleaved runs of {car['steps']} steps): "
                f"bare `mj_step` {car['bare_steps_per_s']:.0f} steps/s, with the numba callback "
