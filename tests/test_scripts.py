@@ -49,6 +49,26 @@ def test_benchmark_twin_quick():
     assert d["rollout"]["run_steps_per_s_2_threads"] > 0
 
 
+def test_paired_speedup_pairs_runs_back_to_back():
+    """The two-thread speed-up of the benchmarks: pairs of runs in alternating order, each pair's own ratio,
+    their median; a host that slows between pairs (here 3x for the second) leaves every pair's ratio alone."""
+    import runpy
+
+    bt = runpy.run_path(str(SCRIPTS / "benchmark_twin.py"), run_name="not_main")
+    calls = []
+
+    def seconds(nt):
+        calls.append(nt)
+        slow = 3.0 if (len(calls) - 1) // 2 == 1 else 1.0
+        return slow * (2.0 if nt == 1 else 1.05)
+
+    r = bt["paired_speedup"](seconds, 3)
+    assert calls == [1, 2, 2, 1, 1, 2]
+    assert r["speedup_pairs"] == pytest.approx([2 / 1.05] * 3)
+    assert r["speedup_2_threads"] == pytest.approx(2 / 1.05)
+    assert r["one_thread_s"] == pytest.approx(2.0) and r["two_threads_s"] == pytest.approx(1.05)
+
+
 def test_docs_are_current():
     """README.md, docs/model.md and docs/reproduction.md hold the numbers the code gives now."""
     r = subprocess.run([sys.executable, str(SCRIPTS / "make_docs.py"), "--check"], capture_output=True, text=True,
