@@ -44,6 +44,19 @@ def test_eigenvalue_matches_time_domain_growth(model, vcr, kind):
     assert m.frequency_hz == pytest.approx(abs(w[k].imag) / (2 * np.pi), rel=0.005)
 
 
+def test_line_slope_is_the_least_squares_slope():
+    """The growth-rate fit of oscillation_metrics: the slope polyfit gives, also far from the origin (t near
+    1e3 s, where uncentred sums would lose digits), and exact for points on a line."""
+    from railhunt.analysis.signals import line_slope
+
+    rng = np.random.default_rng(7)
+    for t0 in (0.0, 1e3):
+        x = t0 + np.sort(rng.uniform(0, 10, 40))
+        y = -0.3 * x + rng.normal(0, 0.05, x.size)
+        assert line_slope(x, y) == pytest.approx(np.polyfit(x, y, 1)[0], rel=1e-10)
+        assert line_slope(x, 2.5 * x - 4.0) == pytest.approx(2.5, rel=1e-12)
+
+
 def test_batched_critical_speeds_equal_single(params):
     designs = [params.replace(conicity=c, r_0=r) for c in (0.03, 0.05, 0.2) for r in (0.33, 0.45)]
     batch = critical_speeds(designs)

@@ -18,6 +18,13 @@ class OscillationMetrics:
     amplitude: float
 
 
+def line_slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Slope of the least-squares line through ``(x, y)`` (what ``np.polyfit(x, y, 1)[0]`` gives, to rounding,
+    at a tenth of its cost), from the centred sums ``sum(dx dy) / sum(dx^2)``."""
+    dx = x - x.mean()
+    return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
+
+
 def _peaks(y: np.ndarray) -> np.ndarray:
     a = np.abs(y)
     return np.flatnonzero((a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:])) + 1
@@ -40,8 +47,9 @@ def oscillation_metrics(t: np.ndarray, y: np.ndarray, t_start: float = 0.0) -> O
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
-    keep = t >= t_start
-    t, y = t[keep], y[keep]
+    if t.size and t[0] < t_start:
+        keep = t >= t_start
+        t, y = t[keep], y[keep]
     s = np.signbit(y)
     idx = np.flatnonzero(s[1:] != s[:-1])
     if idx.size >= 3:
@@ -51,7 +59,7 @@ def oscillation_metrics(t: np.ndarray, y: np.ndarray, t_start: float = 0.0) -> O
         freq = float("nan")
     pk = _peaks(y)
     if pk.size >= 3:
-        growth = float(np.polyfit(t[pk], np.log(np.abs(y[pk])), 1)[0])
+        growth = line_slope(t[pk], np.log(np.abs(y[pk])))
         amp = float(np.mean(np.abs(y[pk[-2:]])))
     else:
         growth = float("nan")
