@@ -201,7 +201,7 @@ def vehicles_section() -> list[str]:
     V_low = round(0.75 * vcr.speed_m_s, 1)
     V_hi = round(1.13 * vcr.speed_m_s, 0)
     lat = target_dofs(car)
-    w(f"## 8. The full car and the single wheelset\n")
+    w("## 8. The full car and the single wheelset\n")
     w(f"The same twin generated from the vehicle descriptions (`railhunt.vehicles`): the car ({car.n_dof} DOF: car "
       f"body `c` with Y, Z, phi, psi, theta, trucks `t1`, `t2`, wheelsets `w1`-`w4`; {len(car.wheelsets)} spinning "
       f"axles; parameter set `{pc.name}`) and the one-wheelset vehicle, both engines from the same description, "

@@ -3,7 +3,6 @@
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from railhunt.analysis import critical_speed
@@ -11,7 +10,7 @@ from railhunt.analysis.inverse import factor_for_speed
 from railhunt.parameters import DEFAULT_SET, available_sets, load
 from railhunt.parameters import checks
 from railhunt.parameters.checks import hertz_axle_load, hertz_spin_coefficients, physics_checks
-from railhunt.studies.readings import READINGS, evaluate, recommended_default, study_readings
+from railhunt.studies.readings import READINGS, evaluate, study_readings
 
 DATA = Path(__file__).parent / "data"
 KALKER = json.loads((DATA / "kalker_coefficients.json").read_text())
