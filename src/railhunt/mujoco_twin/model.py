@@ -24,7 +24,6 @@ from ..model.geometry import body_origin, spring_elements
 from ..parameters import ParameterSet
 from ..resources import model_dir, model_file
 from ..vehicles import Vehicle, Wheelset, load_vehicle, vehicle_parameters
-from .passive import held_off
 from .mjcf import (
     BLOCK,
     TENDON_SEPARATION,
@@ -39,6 +38,7 @@ from .mjcf import (
     visual_geoms,
     wheelset_inertias,
 )
+from .passive import held_off
 
 __all__ = ["MODEL_DIR", "TRUCK_XML", "SCENE_XML", "INTEGRATORS", "build_spec", "build_model", "params_from_model",
            "vehicle_xml", "model_parameters"]
