@@ -514,8 +514,8 @@ def markdown(res: dict) -> str:
         L += ["", "Two-thread speed-ups are medians over back-to-back pairs of a one-thread and a two-thread run "
                   "(the order alternating): this VM's throughput drifts by up to 2x over minutes, and a pair sees "
                   "one state of it. The ratio of the medians is given beside."]
-        steal = [f"{name} {r['steal_percent']['1_thread']:.1f} % / {r['steal_percent']['2_threads']:.1f} %"
-                 for name, r in (("rollout", ro), ("crossval_batch", cb)) if r and None not in r["steal_percent"].values()]
+        steal = [f"{name} {x['steal_percent']['1_thread']:.1f} % / {x['steal_percent']['2_threads']:.1f} %"
+                 for name, x in (("rollout", ro), ("crossval_batch", cb)) if x and None not in x["steal_percent"].values()]
         if steal:
             L[-1] += (" Steal time during the runs (the hypervisor's share of this VM's CPUs, from `/proc/stat`; "
                       "one / two threads, medians): " + ", ".join(steal) + ".")

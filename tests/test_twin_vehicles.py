@@ -219,8 +219,27 @@ def test_crossval_batch_step_check_is_the_error_and_gives_the_callback_back(nthr
     from railhunt.errors import StabilityError
 
     monkeypatch.chdir(tmp_path)  # MuJoCo logs a divergence warning to ./MUJOCO_LOG.TXT
-    with pytest.raises(StabilityError, match="stability limit"):
+    with pytest.raises(StabilityError, match="stability limit .* of the MuJoCo twin"):
         mt.crossval_batch(None, 12.0, 1.0, [{"Y_w1": 1e-3 * (k + 1)} for k in range(4)], dt=0.05, nthread=nthread)
+    assert mujoco.get_mjcb_passive() is None
+
+
+def test_twin_step_check_refuses_a_step_above_its_limit_before_any_run(tmp_path, monkeypatch):
+    """One twin run and a batch at a step above the twin's own RK4 limit: the check's error (it names the limit
+    and the twin), not a divergence found afterwards; at the limit's safe side both run."""
+    import mujoco
+
+    from railhunt.errors import StabilityError
+    from railhunt.simulation import initial_state
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs a divergence warning to ./MUJOCO_LOG.TXT
+    x0 = initial_state({"Y_w1": 1e-3})
+    limit = mt.safe_time_step_mujoco(mt.build_model(None), 12.0, backend="numba")
+    for run in (lambda dt: mt.simulate_mujoco(None, 12.0, 0.5, dt, x0, callback="numba"),
+                lambda dt: mt.simulate_batch_mujoco(None, 12.0, 0.5, dt, np.stack([x0, 2 * x0]))):
+        with pytest.raises(StabilityError, match=f"above the RK4 stability limit {limit:.3g} s of the MuJoCo twin"):
+            run(1.5 * limit)
+        run(0.5 * limit)
     assert mujoco.get_mjcb_passive() is None
 
 

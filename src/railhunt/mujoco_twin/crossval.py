@@ -413,7 +413,7 @@ def crossval_batch(
 
     def checked():
         """Both engines' RK4 step checks (they raise before any result is used) and the eigenvalue comparison."""
-        _check_steps(batch.models, h, "rk4", veh)
+        _check_steps(batch)
         _check_step(ref_model, float(speed_m_s), h)
         return compare_eigenvalues(p, speed_m_s, vehicle=veh)
 

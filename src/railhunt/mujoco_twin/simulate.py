@@ -182,12 +182,7 @@ def simulate_mujoco(
     qa, va = reference_addresses(m, veh)  # checks the model is of this vehicle
     cb = WheelRailCallback(m, V, law=law, backend=callback)
     if integrator == "rk4":
-        limit = safe_time_step_mujoco(m, V, backend=cb.backend, vehicle=veh)
-        if h > limit:
-            raise StabilityError(
-                f"dt = {h:g} s is above the RK4 stability limit {limit:.3g} s of the MuJoCo twin at V = {V:g} m/s "
-                f"({V * 3.6:g} km/h; the axle spin relaxes at 2 f_33 r_0^2 / (I_wy V)): use dt <= {limit:.2g} s"
-            )
+        _check_twin_step(m, V, h, cb.backend, veh)
     m.opt.timestep = h
     m.opt.integrator = INTEGRATORS[integrator]
     d = mujoco.MjData(m)
@@ -335,6 +330,19 @@ def safe_time_step_mujoco(model: mujoco.MjModel, speed_m_s: float, backend: str 
     """
     A = linearise_mujoco(None, speed_m_s, model=model, spin=True, backend=backend, vehicle=vehicle)
     return max_stable_step(np.linalg.eigvals(A), RK4)
+
+
+def _check_twin_step(model: mujoco.MjModel, speed_m_s: float, dt: float, backend: str = "auto",
+                    vehicle: "Vehicle | str | None" = None) -> None:
+    """Raise :class:`StabilityError` if ``dt`` [s] is above the twin's RK4 limit (:func:`safe_time_step_mujoco`)
+    at ``speed_m_s`` [m/s]."""
+    V, h = float(speed_m_s), float(dt)
+    limit = safe_time_step_mujoco(model, V, backend=backend, vehicle=vehicle)
+    if h > limit:
+        raise StabilityError(
+            f"dt = {h:g} s is above the RK4 stability limit {limit:.3g} s of the MuJoCo twin at V = {V:g} m/s "
+            f"({V * 3.6:g} km/h; the axle spin relaxes at 2 f_33 r_0^2 / (I_wy V)): use dt <= {limit:.2g} s"
+        )
 
 
 def eigenvalues_mujoco(params: ParameterSet | None, speed_m_s: float, dt: float = 1e-3, **kw) -> np.ndarray:
@@ -491,10 +499,14 @@ class _Batch:
     record_every: int
     speeds: np.ndarray
     x0s: np.ndarray
-    models: dict
+    models: dict  # speed [m/s] -> its model (wheel-rail block switched on)
     init: np.ndarray
     integrator: str
     variant: str
+
+    def model(self, i: int) -> mujoco.MjModel:
+        """The model of run ``i`` (one per speed)."""
+        return self.models[float(self.speeds[i])]
 
     def close(self) -> None:
         """Switch the models' wheel-rail blocks off again (the callback then leaves them alone)."""
@@ -504,7 +516,7 @@ class _Batch:
 def _switch_off(models: dict) -> None:
     from .callback import write_block
 
-    for m, _cb in models.values():
+    for m in models.values():
         write_block(m, enabled=False)
 
 
@@ -535,40 +547,38 @@ def _prepare_batch(params, speeds_m_s, duration, dt, x0s, nthread, record_every,
         raise RailhuntError(f"x0s must have shape (n, {2 * N}) for vehicle {veh.name!r}, got {x0s.shape}")
     p = model_parameters(params, veh)
     base = build_model(p, dt=h, integrator=integrator, variant=variant, vehicle=veh)
-    models = {}
+    models: dict[float, mujoco.MjModel] = {}
     try:
         for v in np.unique(V):
             m = copy.copy(base)
-            cb = WheelRailCallback(m, float(v), backend="numba")
+            WheelRailCallback(m, float(v), backend="numba")  # checks the compiled callback can serve it
             write_block(m, float(v), enabled=True)
-            models[float(v)] = (m, cb)
-        if check_steps:
-            _check_steps(models, h, integrator, veh)
+            models[float(v)] = m
         spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        init = np.empty((nb, mujoco.mj_stateSize(base, spec)))
+        b = _Batch(veh, p, h, int(round(T / h)), k, V, x0s, models, np.empty((nb, mujoco.mj_stateSize(base, spec))),
+                   integrator, variant)
+        if check_steps:
+            _check_steps(b)
         d = mujoco.MjData(base)
         for i in range(nb):
-            state_to_data(models[float(V[i])][0], d, x0s[i], V[i], veh)
-            mujoco.mj_getState(base, d, init[i], spec)
+            state_to_data(b.model(i), d, x0s[i], V[i], veh)
+            mujoco.mj_getState(base, d, b.init[i], spec)
     except BaseException:
         _switch_off(models)
         raise
-    return _Batch(veh, p, h, int(round(T / h)), k, V, x0s, models, init, integrator, variant)
+    return b
 
 
-def _check_steps(models: dict, dt: float, integrator: str, vehicle: Vehicle) -> None:
-    """Raise :class:`StabilityError` if ``dt`` [s] is above the RK4 stability limit of a batch's model at its
-    speed (``models`` as :class:`_Batch` holds them; other integrators are not checked)."""
+def _check_steps(b: _Batch) -> None:
+    """:func:`_check_twin_step` of each of a batch's models at its speed (RK4 only; other integrators are not
+    checked)."""
     import copy
 
-    if integrator != "rk4":
+    if b.integrator != "rk4":
         return
-    for v, (m, _cb) in models.items():
+    for v, m in b.models.items():
         # on a copy: the linearisation switches its model's block on and off, and the runs may be going on
-        limit = safe_time_step_mujoco(copy.copy(m), v, backend="numba", vehicle=vehicle)
-        if dt > limit:
-            raise StabilityError(f"dt = {dt:g} s is above the twin's RK4 stability limit {limit:.3g} s at "
-                                 f"V = {v:g} m/s")
+        _check_twin_step(copy.copy(m), v, b.dt, "numba", b.vehicle)
 
 
 def _run_batch(b: _Batch, idx: "Sequence[int] | np.ndarray", nthread: int) -> list[TimeResponse]:
@@ -578,14 +588,14 @@ def _run_batch(b: _Batch, idx: "Sequence[int] | np.ndarray", nthread: int) -> li
 
     idx = [int(i) for i in idx]
     veh, N, n, k, h = b.vehicle, b.vehicle.n_dof, b.n_steps, b.record_every, b.dt
-    m0 = b.models[float(b.speeds[idx[0]])][0]
+    m0 = b.model(idx[0])
     qa, va = reference_addresses(m0, veh)
     oq = mujoco.mj_stateSize(m0, int(mujoco.mjtState.mjSTATE_TIME))
     ov = oq + m0.nq
     datas = [mujoco.MjData(m0) for _ in range(nthread)]
     t0 = time.perf_counter()
     with numba_installed(), rollout.Rollout(nthread=nthread if nthread > 1 else 0) as ro:
-        states, _sens = ro.rollout([b.models[float(b.speeds[i])][0] for i in idx], datas, b.init[idx], nstep=n)
+        states, _sens = ro.rollout([b.model(i) for i in idx], datas, b.init[idx], nstep=n)
     wall = time.perf_counter() - t0
     steps = list(range(0, n + 1, k))
     if steps[-1] != n:
