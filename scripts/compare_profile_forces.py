@@ -23,13 +23,13 @@ What it shows on S1002 / 60E1 (184.94 km/h, Shen-Hedrick-Elkins; tests/test_prof
   region's load from 0.3 mm to 4 mm (450 N more in the twin: its region split ``s*``, docs/crossval.md section 10),
   which moves ``Q_Z`` by up to 480 N and ``Q_phi`` by up to 300 N m;
 - the twin's spin hinge then takes the torque ``-sum(r_c F_x)`` (up to 7.9 kN m at 6 mm): the reference's fixed
-  spin holds the axle against it, i.e. drives it, while the twin's free hinge settles within milliseconds to
-  the spin where it vanishes (:func:`torque_free_spin`, 0.6 % slower at 6 mm); there the twin's yaw moment is
-  30 % larger and its lateral force 30 % smaller than at ``V / r_c0``. The profile contact model note (section 4)
-  gives the two engines different spins (the reference ``V / r_c0``, the twin its hinge): they agree on the cone
-  and to first order at the centre, not on the flange, where the mean rolling radius of the axle departs from
-  ``r_c0``. :func:`free_spin_forces` (the reference at its torque-free spin) and :func:`crossval_spin_held` (the
-  twin at the reference's spin) measure each choice.
+  spin holds the axle against it, i.e. drives it, while a free hinge settles within milliseconds to the spin
+  where it vanishes (:func:`torque_free_spin`, 0.6 % slower at 6 mm); there the twin's yaw moment is 30 % larger
+  and its lateral force 30 % smaller than at ``V / r_c0``. The two spins agree on the cone and to first order at
+  the centre, not on the flange, where the mean rolling radius of the axle departs from ``r_c0``. This is why the
+  twin on profiles holds its spin by default (``build_model(..., axle_spin="held")``, the reference's model);
+  :func:`free_spin_forces` (the reference at its torque-free spin) and :func:`crossval_with_spin` (the twin with
+  free hinges) measure the other choice.
 
 Usage: ``python scripts/compare_profile_forces.py [--speed-kmh 184.94] [--detail]`` (about a minute). No doc is
 written.
@@ -240,12 +240,10 @@ def main(argv=None):
 
 
 
-def crossval_spin_held(armature: float = 1e8, split_at_reference_node: bool = False):
-    """``railhunt crossval --wheel S1002 --rail 60E1``'s comparison with the twin's axle spin held at ``V / r_c0``
-    (an ``armature`` [kg m^2] on its spin hinges, in every model the twin builds for it), the reference's spin:
-    returns :meth:`ProfileCrossval.to_dict`. With 1e8 kg m^2 the spin torques of the flange contact (below 1e4 N m,
-    :func:`main`) change the spin rate by less than 1e-4 rad/s^2 (1e-6 relative per second); the 1e4 kg m^2 of
-    docs/crossval.md section 10 lets the spin relax towards its torque-free rate in about 0.1 s.
+def crossval_with_spin(axle_spin: str = "free", split_at_reference_node: bool = False):
+    """``railhunt crossval --wheel S1002 --rail 60E1``'s comparison with the twin's ``axle_spin`` model in every
+    model the twin builds for it (default ``"free"``: the torque-free axle, not the default on profiles, which
+    holds the spin at the reference's ``V / r_c0``): returns :meth:`ProfileCrossval.to_dict`.
 
     With ``split_at_reference_node`` the twin's region split is also put at the reference's effective one (the
     last node of the wheel's grid on the flange side of the reference's ``s*``, as scripts/make_crossval_doc.py's
@@ -258,14 +256,11 @@ def crossval_spin_held(armature: float = 1e8, split_at_reference_node: bool = Fa
 
     originals = {mod: mod.build_model for mod in (nonlinear, simulate)}
 
-    def held_builder(original):
-        def held(*args, **kwargs):
-            m = original(*args, **kwargs)
-            for j in range(m.njnt):
-                if m.joint(j).name.startswith("beta_"):
-                    m.dof_armature[m.jnt_dofadr[j]] = armature
-            return m
-        return held
+    def with_spin(original):
+        def build(*args, **kwargs):
+            kwargs["axle_spin"] = axle_spin
+            return original(*args, **kwargs)
+        return build
 
     veh = load_vehicle("truck").with_contact(ContactSetup())
     split = profile_setup.split_rule
@@ -279,7 +274,7 @@ def crossval_spin_held(armature: float = 1e8, split_at_reference_node: bool = Fa
         profile_setup.split_rule = lambda u, u0: (node, split(u, u0)[1])
         twin_model._section.cache_clear()
     for mod, f in originals.items():
-        mod.build_model = held_builder(f) if armature > 0 else f
+        mod.build_model = with_spin(f)
     try:
         return cp.crossval_profiles(vehicle=veh).to_dict()
     finally:
@@ -338,7 +333,7 @@ def free_spin_forces(contact, iterations: int = 8):
 
 def flange_run_free_spin(duration: float = 20.0, window: float = 5.0, dt: float = 1e-3):
     """The crossval's flange run (the steps' top speed, 184.94 km/h, from the flange clearance) of the reference
-    with the torque-free spin (:func:`free_spin_forces`, numpy path) against the twin as it is (free hinges):
+    with the torque-free spin (:func:`free_spin_forces`, numpy path) against the twin with free hinges:
     per target DOF the limit cycle's amplitude and frequency (:func:`railhunt.crossval.cone.dof_comparison`) over
     the last ``window`` [s]; ``(speed [m/s], rows)``. About 13 minutes (the numpy path, a secant per evaluation)."""
     from railhunt.analysis import critical_speed
@@ -353,7 +348,10 @@ def flange_run_free_spin(duration: float = 20.0, window: float = 5.0, dt: float 
     free = ref.wheel_rail
     free.forces = free_spin_forces(free)
     r = simulate(ref, V, duration, dt, dict(zip(ref.state_names, x0)), backend="numpy")
-    mu = simulate_mujoco(ref.params, V, duration, dt, x0, vehicle=veh, law=law)
+    from railhunt.mujoco_twin import build_model
+
+    mu = simulate_mujoco(ref.params, V, duration, dt, x0, vehicle=veh, law=law,
+                         model=build_model(ref.params, dt=dt, vehicle=veh, axle_spin="free"))
     rows = {d: dof_comparison(r.t, r[d], mu[d], duration - window) for d in target_dofs(veh)}
     return V, rows
 

@@ -449,9 +449,9 @@ def flange_region_loads(shifts_m=(0.5e-3, 1e-3, 2e-3, 3e-3)) -> list[dict]:
                   "creepage_1mm": 2.0 * float(m.centred_linearisation().equivalent_conicity) * 1e-3 / T.r0}
 
 
-def twin_spin_drift(V: float, start: float = 1e-3, T: float = 1.0) -> float:
-    """Largest relative change of the twin's leading axle's spin rate from ``V / r_0`` over ``T`` [s] from
-    ``Y_w1 = start`` [m] (Shen-Hedrick-Elkins)."""
+def twin_spin_drift(V: float, start: float = 1e-3, T: float = 1.0, axle_spin: str | None = None) -> float:
+    """Largest relative change of the twin's leading axle's spin rate from ``V / r_c0`` over ``T`` [s] from
+    ``Y_w1 = start`` [m] (Shen-Hedrick-Elkins), with the twin's ``axle_spin`` model (default: its own)."""
     import mujoco
 
     from railhunt.model import VehicleModel
@@ -463,7 +463,7 @@ def twin_spin_drift(V: float, start: float = 1e-3, T: float = 1.0) -> float:
     veh = _profile_vehicle()
     law = creep_law("she")
     m = VehicleModel(None, law, veh)
-    r = _Runner(m.params, veh, law, 1e-3)
+    r = _Runner(m.params, veh, law, 1e-3, axle_spin)
     r.start(initial_state({"Y_w1": start}, m), V)
     w0 = float(r.d.qvel[r.spin[0]])
     worst = 0.0
@@ -475,32 +475,65 @@ def twin_spin_drift(V: float, start: float = 1e-3, T: float = 1.0) -> float:
     return worst
 
 
-#: The diagnostic armature [kg m^2] on the twin's spin hinges that holds their spin rates (the axle's own I_wy is
-#: about 1000 times smaller; MuJoCo's gyroscopic moments come from the body's inertia, which it leaves alone).
-SPIN_HOLD_ARMATURE = 1e4
-
-
-def twin_steps_spin_held(rng, step: float, start: float):
-    """The twin's steps method (Shen-Hedrick-Elkins) with its spin hinges held by :data:`SPIN_HOLD_ARMATURE`, the
-    reference's fixed spin: a diagnostic (``railhunt.mujoco_twin.nonlinear.build_model`` wrapped for the call)."""
-    from railhunt.mujoco_twin import nonlinear
+def twin_steps_free_spin(rng, step: float, start: float):
+    """The twin's steps method (Shen-Hedrick-Elkins) with free axle spin (``axle_spin="free"``, an unpowered
+    wheelset) instead of its default on profiles, the reference's held spin: a diagnostic."""
+    from railhunt.mujoco_twin.nonlinear import steps_method_mujoco
     from railhunt.wheel_rail import creep_law
 
-    original = nonlinear.build_model
+    return steps_method_mujoco(None, rng, vehicle=_profile_vehicle(), law=creep_law("she"), step_m_s=step,
+                               disturbance_m=start, axle_spin="free")
 
-    def held(*args, **kwargs):
-        m = original(*args, **kwargs)
-        for j in range(m.njnt):
-            if m.joint(j).name.startswith("beta_"):
-                m.dof_armature[m.jnt_dofadr[j]] = SPIN_HOLD_ARMATURE
-        return m
 
-    nonlinear.build_model = held
-    try:
-        return nonlinear.steps_method_mujoco(None, rng, vehicle=_profile_vehicle(), law=creep_law("she"),
-                                             step_m_s=step, disturbance_m=start)
-    finally:
-        nonlinear.build_model = original
+#: States of the leading wheelset ``(Y [m], phi [rad])`` off the reference's rigid pose (``psi = Z = 0``, at
+#: rest), where the roll moves the twin's contacts: the centre and a shift short of the contact jump, each with
+#: and without a roll of 0.1 mrad (0.075 mm at the wheel).
+ROLL_STATES = ((0.0, 0.0), (0.0, 1e-4), (2e-4, 0.0), (2e-4, 1e-4))
+
+
+def roll_off_pose(V: float) -> list[dict]:
+    """Both engines' ``Q_Y`` [N] and ``Q_psi`` [N m] on ``w1`` at :data:`ROLL_STATES` (scripts/compare_profile_forces.py),
+    with the left tread contact's lateral position [m] in each."""
+    import compare_profile_forces as cpf
+
+    ref, m, veh, law = cpf.engines(V)
+    rows = []
+    for Y, phi in ROLL_STATES:
+        q = (Y, 0.0, 0.0, phi)
+        Qr, rr = cpf.reference_forces(ref, q, (0.0, 0.0, 0.0, 0.0), V, law)
+        Qm, rm, _ = cpf.twin_forces(m, veh, q, (0.0, 0.0, 0.0, 0.0), V, law)
+        yl = [next(r["y_c"] for r in rows_ if r["contact"] == "L tread") for rows_ in (rr, rm)]
+        rows.append({"Y": Y, "phi": phi, "QY": (float(Qr[0]), float(Qm[0])), "Qpsi": (float(Qr[1]), float(Qm[1])),
+                     "y_left": tuple(yl), "flange": tuple(sum(r["N"] for r in rows_ if "flange" in r["contact"])
+                                                          for rows_ in (rr, rm))})
+    return rows
+
+
+def zero_crossings(V: float, start: float = 1e-3, T: float = 5.0, count: int = 8) -> list[tuple[float, float, float]]:
+    """The transient at ``V`` [m/s] from ``Y_w1 = start`` [m] in both engines (1 ms steps): the first ``count``
+    upward zero crossings of ``Y_w1`` in each [s] (linear interpolation) and the reference's peak ``|Y_w1|`` [m]
+    over the half period before each."""
+    from railhunt.model import VehicleModel
+    from railhunt.simulation import initial_state, simulate
+    from railhunt.wheel_rail import creep_law
+
+    veh = _profile_vehicle()
+    law = creep_law("she")
+    m = VehicleModel(None, law, veh)
+    r = simulate(m, V, T, 1e-3, {"Y_w1": start})
+    j = mt.simulate_mujoco(m.params, V, T, 1e-3, initial_state({"Y_w1": start}, m), vehicle=veh, law=law)
+
+    def up(t, y):
+        i = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
+        return t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+
+    a, b = up(r.t, r["Y_w1"]), up(j.t, j["Y_w1"])
+    out = []
+    for k in range(min(count, a.size, b.size)):
+        lo = a[k - 1] if k else 0.0
+        w = (r.t >= lo + 0.5 * (a[k] - lo)) & (r.t <= a[k])
+        out.append((float(a[k]), float(b[k]), float(np.abs(r["Y_w1"][w]).max())))
+    return out
 
 
 def step_study(V: float, start: float = 1e-3, T: float = 5.0, steps=(1e-3, 5e-4, 2.5e-4, 1.25e-4)) -> list[dict]:
@@ -609,39 +642,79 @@ def profiles_section() -> list[str]:
     w("\n   With the split at the same place the loads agree to the rounding. The split alone does not explain the "
       "rest: the twin's nonlinear critical speed and its transients hardly change with it.\n")
     drift = twin_spin_drift(0.9 * min(nl["reference"], d["hopf_speed_m_s"]))
+    drift_free = twin_spin_drift(0.9 * min(nl["reference"], d["hopf_speed_m_s"]), axle_spin="free")
     st = d["settings"]
-    held = twin_steps_spin_held(tuple(st["steps_range_m_s"]), st["steps_step_m_s"], st["steps_start_m"])
-    w(f"2. **The axle spin.** The twin's axles spin freely; the reference holds them at V / r_0. On the cone the spin "
-      "decouples to first order (section 3); on profiles, where the flange region of one wheel carries load with its "
-      "larger rolling radius, the mean rolling radius of the axle changes with the shift: in the transient's first "
-      f"second from 1 mm the twin's leading axle's spin rate departs from V / r_0 by up to {drift:.2g} (relative), the "
-      f"order of the rolling-radius creepage itself (2 lambda Y / r_0 = {split['creepage_1mm']:.2g} at 1 mm with the "
-      "tangent conicity). That longitudinal creepage acts "
-      "on contacts of unequal loads and so gives a yaw moment the reference does not have. With the twin's spin "
-      f"hinges held (an armature of {SPIN_HOLD_ARMATURE:g} kg m^2 on them, a diagnostic) its steps method gives "
-      f"{_kmh_or_none(held.critical_speed_m_s)} km/h instead of {nl['mujoco'] * 3.6:.2f} km/h (the reference's "
-      f"{nl['reference'] * 3.6:.2f} km/h): part of the difference, not all of it.\n")
+    free = twin_steps_free_spin(tuple(st["steps_range_m_s"]), st["steps_step_m_s"], st["steps_start_m"])
+    w("2. **The axle spin.** The reference model has no spin coordinate: its creepages take the axle at V / r_c0. "
+      "On profiles the twin holds its spin hinges at that rate too (`axle_spin`, default `held` on profiles: an "
+      "armature of 1e8 I_wy on the hinge, joint-space inertia that leaves MuJoCo's gyroscopic moments to the axle's "
+      "own I_wy). In the transient's first second from 1 mm the leading axle's spin rate then stays within "
+      f"{drift:.2g} of V / r_c0 (relative); with a free hinge (`axle_spin=\"free\"`, an unpowered wheelset) it departs "
+      f"by up to {drift_free:.2g}, the order of the rolling-radius creepage itself (2 lambda Y / r_0 = "
+      f"{split['creepage_1mm']:.2g} at 1 mm with the tangent conicity), and at the flange the creep torque of the "
+      "loaded flange's larger radius (7.9 kN m at 185 km/h, scripts/compare_profile_forces.py) makes the free "
+      "twin's yaw moment 30 % larger. That is a different model, not a different implementation: with the free "
+      f"hinge the twin's steps method gives {_kmh_or_none(free.critical_speed_m_s)} km/h (the reference's "
+      f"{nl['reference'] * 3.6:.2f} km/h; held, {nl['mujoco'] * 3.6:.2f} km/h). On the cone the twin keeps the free "
+      "hinge that its cross-validation measured (section 3: there the two wheels' creep torques cancel to first "
+      "order).\n")
     study = step_study(d["below"]["speed_m_s"])
-    w("3. **Not the step.** The transient of the first table at halved steps: the largest NRMS between the engines, "
-      "and each engine's own change to the next finer step:\n")
+    w("3. **Not the time step.** The transient of the first table at halved steps: the largest NRMS between the "
+      "engines, and each engine's own change to the next finer step:\n")
     w("| dt [s] | reference against MuJoCo [%] | reference, to dt / 2 [%] | MuJoCo, to dt / 2 [%] |")
     w("|---|---|---|---|")
     for row in study:
         w(f"| {row['dt']:g} | {_pct(row['between'])} | "
           + " | ".join("" if row[k] is None else _pct(row[k]) for k in ("reference", "mujoco")) + " |")
-    w("\n   The difference between the engines stays where it is as the step falls. The twin converges slowly on "
-      "profiles (its change per halving is not RK4's sixteenth: the search's region switches and the elastic contacts "
-      "are not smooth), the reference faster: the twin's default step of 1 ms carries an error of the order of the "
-      "last column's first entry.\n")
+    w("\n   The difference between the engines stays where it is as the step falls, and each engine has converged "
+      "in its step.\n")
+    crossings = "; ".join(f"{a:.3f} / {b:.3f} ({p * 1e3:.2f} mm)" for a, b, p in zero_crossings(d["below"]["speed_m_s"]))
+    fl = d["below"]["reference_half_table_step_nrms"]
+    small_floor = max(sm["reference_half_table_step_nrms"].values())
+    worst_fl = max(LAT, key=lambda k: fl[k])
+    w(f"4. **The run is ill-conditioned: its floor.** The same transient of the reference on tables of half the step "
+      f"({0.5 * d['settings']['table_step_m'] * 1e3:g} mm instead of {d['settings']['table_step_m'] * 1e3:g} mm) differs from "
+      f"the reference's own run by an NRMS of {_pct(fl[worst_fl])} (`{worst_fl}`), as much as the two engines differ. "
+      "The transient decays through the shift of 0.25 mm where the main contact jumps: a change of the model far "
+      "below the target's 2 % (the tables' discretisation) changes the run as much as the other engine does. The "
+      "two engines' upward zero crossings of `Y_w1` [s], and the peak |`Y_w1`| of the reference's half period "
+      f"before each: {crossings}. The offset appears while the amplitude falls through the jump's band and then "
+      "stays. The small transient, which stays on one side of "
+      "the jump, changes by "
+      f"{_pct(small_floor)} with the same halving. So the 2 % target cannot be judged on a run through the jump; "
+      "the small transient is the run that judges the engines' first-order agreement.\n")
+    rolls = roll_off_pose(d["small_transient"]["speed_m_s"])
+    w("5. **The roll off the rigid pose.** The reference's tables hold each contact where the rigid search put it "
+      "for the shift (section 5 of the model note: a roll off the rigid pose changes the gaps, to first order, not "
+      "the contact positions); the twin's search finds the contacts of the rolled wheel. A roll of 0.1 mrad "
+      "(0.075 mm at the wheel) moves them, and near the jump it triggers the jump (the left tread contact's lateral "
+      "position, the flange regions' load, and the generalised forces on `w1` at rest, at the small transient's "
+      "speed):\n")
+    w("| Y [mm] | phi [mrad] | y_c left tread, ref / twin [mm] | flange regions' load, ref / twin [N] | "
+      "Q_Y, ref / twin [N] | Q_psi, ref / twin [N m] |")
+    w("|---|---|---|---|---|---|")
+    for row in rolls:
+        w(f"| {row['Y'] * 1e3:g} | {row['phi'] * 1e3:g} | {row['y_left'][0] * 1e3:.2f} / {row['y_left'][1] * 1e3:.2f} | "
+          f"{row['flange'][0]:.0f} / {row['flange'][1]:.0f} | {row['QY'][0]:.0f} / {row['QY'][1]:.0f} | "
+          f"{row['Qpsi'][0]:.0f} / {row['Qpsi'][1]:.0f} |")
+    w("\n   On the rigid pose the engines agree; off it, by a roll the dynamics produce, they do not. This is a "
+      "first-order difference between the two definitions that the force comparison at the rigid pose cannot see; "
+      "whether it accounts for all of the small transient's NRMS is not measured. Tables in the shift and the roll "
+      "(the issue allows them) would remove it from the comparison.\n")
     hopf = d["hopf_speed_m_s"]
     thr = float(nl["steps"]["reference"]["settings"]["threshold_m"])
-    last = {k: nl["steps"][k]["detail"]["amplitude_m"][-1] for k in ("reference", "mujoco")}
-    w(f"4. **The steps.** The reference's steps stop at {nl['reference'] * 3.6:.2f} km/h "
-      f"({nl['reference'] / hopf:.3f} times its Hopf speed), the twin's at {nl['mujoco'] * 3.6:.2f} km/h "
-      f"({nl['mujoco'] / hopf:.3f} times it); the last step's peak |`Y_w1`| is {last['reference'] * 1e3:.2f} mm in the "
-      f"reference and {last['mujoco'] * 1e3:.2f} mm in the twin, against the method's threshold of {thr * 1e3:g} mm "
-      "(the table above gives the two branches' shapes: where a cycle shrinks through the threshold, the number is "
-      "that crossing, not a fold; docs/profile-model.md, section 10).\n")
+    amps = {k: nl["steps"][k]["detail"]["amplitude_m"] for k in ("reference", "mujoco")}
+    spd = {k: nl["steps"][k]["detail"]["speed_km_h"] for k in ("reference", "mujoco")}
+    w(f"6. **The steps: the fold.** The method's threshold on profiles is its rule's, half the shift where the "
+      f"reference's main contact first jumps ({thr * 1e3:.3g} mm; the twin's own sweep gives the same shift), below "
+      "the smallest cycle that still crosses the jump. The last hunting step and the next [km/h: mm]: reference "
+      f"{spd['reference'][-2]:.1f}: {amps['reference'][-2] * 1e3:.2f}, {spd['reference'][-1]:.1f}: "
+      f"{amps['reference'][-1] * 1e3:.3f}; twin {spd['mujoco'][-2]:.1f}: {amps['mujoco'][-2] * 1e3:.2f}, "
+      f"{spd['mujoco'][-1]:.1f}: {amps['mujoco'][-1] * 1e3:.3f}. The cycle collapses there: the speeds are the "
+      f"branches' folds, {nl['reference'] * 3.6:.2f} km/h ({nl['reference'] / hopf:.3f} times the Hopf speed) and "
+      f"{nl['mujoco'] * 3.6:.2f} km/h, within the bisection. (With the cone's threshold of 0.5 mm the method stopped "
+      "where the shrinking cycle passed 0.5 mm: a crossing of that amplitude, not the fold.) The fold is where the "
+      "cycle no longer crosses the jump: the region where item 5 shows the two definitions differ.\n")
     w("These numbers are held by tests/test_crossval_profiles.py with tolerances set from them "
       "(tests/data/tolerances.json), with two mutations that leave them: a delta_r 20 % too large in the reference's "
       "tables, the twin's rails at 1:20 while the reference keeps 1:40.")

@@ -398,6 +398,15 @@ def _steps_reading(res, Vc: float, speeds, amps) -> str:
     shape = ("The amplitudes fall steadily with the speed" if falling else "The amplitudes do not fall steadily "
              "with the speed")
     below = sum(1 for v in speeds if v < Vc * 3.6)
+    collapsed = len(amps) >= 2 and amps[-2] >= 2.0 * thr and amps[-1] <= 0.5 * thr
+    if collapsed:
+        return (f"{shape}, through the Hopf point and {below} steps below it: small cycles, kept by the contact's "
+                "jump a fraction of a millimetre from the centre (sections 5 and 9). The threshold is the method's "
+                f"rule on profiles, half the shift of the first jump ({thr * 1e3:.3g} mm), below the smallest cycle "
+                f"that crosses the jump: the last hunting step keeps {amps[-2] * 1e3:.2f} mm at {speeds[-2]:.1f} km/h "
+                f"and the next collapses to {amps[-1] * 1e3:.3f} mm at {speeds[-1]:.1f} km/h, so the method's number "
+                "is the branch's fold, within its bisection. The continuation does not get past that jump "
+                "(docs/benchmark.md).")
     if amps and amps[-1] < thr:
         return (f"{shape}, through the Hopf point and {below} steps below it: small cycles, kept by the contact's "
                 "jump a fraction of a millimetre from the centre (sections 5 and 9). The method stops where the peak "

@@ -132,7 +132,13 @@ def cheap_sections(p=None) -> list[str]:
       "the rigid roll adds to the angle): a limit cycle with the flange engaged would then always stop. `s*` is "
       "the midpoint of the largest jump of the main contact's position between neighbouring shifts whose "
       f"midpoint lies on the flange side of the centred contact (none above {_mm(JUMP_MIN, 0)} mm: one region).\n")
-    w("- The axles start spinning at `V / r_c0` (`r_c0` the twin's own centred rolling radius); its linear "
+    w("- The axles spin at `V / r_c0` (`r_c0` the twin's own centred rolling radius), held there as the reference "
+      "holds them (the paper's model has no spin coordinate): `build_model(..., axle_spin=\"held\")`, the default on "
+      "profiles, puts an armature of 1e8 `I_wy` on each spin hinge, joint-space inertia that leaves MuJoCo's "
+      "gyroscopic moments to the axle's own `I_wy`. A free hinge (`axle_spin=\"free\"`, the torque-free axle of an "
+      "unpowered wheelset) is a different model on profiles: the loaded flange's larger rolling radius gives the "
+      "axle a creep torque of first order (docs/crossval.md section 10).\n")
+    w("- The twin's linear "
       "analysis is the tangent at the centred state (`--amplitude-mm 0` only; its equivalent conicity is its own "
       "rigid search's tangent conicity).\n")
 
@@ -273,7 +279,8 @@ def klingel(p, K_tz: float, folder: Path) -> dict:
     x0 = np.zeros(8)
     k = int(np.argmin(np.abs(info.sweep["Y"] - 3e-3)))
     x0[0], x0[2], x0[3] = info.sweep["Y"][k], info.sweep["height"][k] - info.h0, info.sweep["roll"][k]
-    r = simulate_mujoco(q, V, 6.0, dt, x0, model=build_model(q, vehicle=veh, dt=dt), vehicle=veh, record_every=5)
+    r = simulate_mujoco(q, V, 6.0, dt, x0, model=build_model(q, vehicle=veh, dt=dt, axle_spin="free"), vehicle=veh,
+                       record_every=5)
     Y, t = r["Y_w1"], r.t
     z = np.flatnonzero(np.diff(np.sign(Y)) != 0)
     tz = t[z] - Y[z] * (t[z + 1] - t[z]) / (Y[z + 1] - Y[z])
@@ -388,7 +395,10 @@ def heavy_sections(p=None, quick: bool = False) -> list[str]:
     w("The twin's free wheelset (no suspension) at 5 m/s, released at Y = 3 mm resting on both rails: its "
       "wavelength against Klingel's for the EN 15302 equivalent conicity of `railhunt contact`'s rigid search at "
       "the same amplitude (an independent path), at two contact stiffnesses (the damping scaled with its square "
-      "root). `lambda_twin` is the conicity that Klingel's formula gives for the twin's wavelength.\n")
+      "root), with the axle spinning freely (`axle_spin=\"free\"`: Klingel's pure rolling needs the spin to follow the "
+      "mean rolling radius of the two wheels, which S1002 moves at 3 mm; the twin's default on profiles holds it at "
+      "V / r_c0, the reference's model). `lambda_twin` is the conicity that Klingel's formula gives for the twin's "
+      "wavelength.\n")
     w("| K_tz [N/m] | static penetration [mm] | amplitude [mm] | wavelength, twin [m] | EN 15302 [m] | "
       "difference | tan(gamma_e) EN 15302 | lambda_twin |")
     w("|---|---|---|---|---|---|---|---|")

@@ -86,6 +86,11 @@ def test_small_transient_against_its_measured_tolerance():
     for d in LAT:  # both engines moved: a comparison of two signals, not of zeros
         assert run["dofs"][d]["rms_reference"] > 1e-6 * (1e-4 if d.startswith("Y") else 1.0)
     assert_within("profile_small_transient_nrms", values["profile_small_transient_nrms"])
+    # the run's floor: the reference on tables of half the step changes it by far less than the engines differ
+    # (measured 0.23 % against 7 %): the tables have converged where the motion does not cross the contact jump
+    floor = run["reference_half_table_step_nrms"]
+    assert set(floor) == set(LAT) and max(floor.values()) < 0.01, floor
+    assert max(floor.values()) < 0.2 * values["profile_small_transient_nrms"], floor
 
 
 def test_wrong_reference_table_fails_the_small_transient(wrong_reference_table):

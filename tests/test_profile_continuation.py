@@ -122,3 +122,44 @@ def test_the_steps_method_agrees_with_long_runs(model, monkeypatch):
     monkeypatch.setattr(bif, "_EXTEND_RUNS", 0)
     long, _ = _steps(model, run_s=36.0)
     assert long.critical_speed_m_s == pytest.approx(r.critical_speed_m_s, rel=0.02)
+
+
+# --------------------------------------------------------------------------- the threshold of the steps and the ramp
+def test_the_threshold_rule_on_profiles_from_two_searches(model):
+    """The steps' threshold on profiles is half the shift where the main contact first jumps: from the reference's
+    tables, and the same shift from the twin's own rigid sweep (an independent search, to its 0.01 mm step); on the
+    cone it stays 0.5 mm."""
+    from railhunt.mujoco_twin.nonlinear import first_jump_shift
+
+    first = bif._first_jump_shift(model)
+    assert 1e-4 < first < 1e-3  # S1002 / 60E1 at 1:40: a fraction of a millimetre from the centre
+    assert bif.default_threshold(model) == pytest.approx(bif.JUMP_THRESHOLD_FRACTION * first, rel=1e-12)
+    twin = first_jump_shift(model.params, model.vehicle)
+    assert twin == pytest.approx(first, abs=2.5e-5)
+    cone = VehicleModel(None, creep_law("she"), load_vehicle("truck"))
+    assert bif.default_threshold(cone) == bif.STEPS_THRESHOLD == 5e-4
+
+
+def test_the_steps_method_on_profiles_stops_at_the_fold(model, monkeypatch):
+    """With the rule's threshold the last hunting step keeps a cycle far above it and the next collapses far below
+    it: the cycle does not shrink through the threshold, so the number is the branch's fold. Mutation: the cone's
+    0.5 mm threshold stops where the shrinking cycle passes 0.5 mm, well above the fold, with no collapse."""
+    r, Vc = _steps(model)
+    thr = r.settings["threshold_m"]
+    amps = r.detail["amplitude_m"]
+    assert thr == pytest.approx(bif.default_threshold(model))
+    assert amps[-2] > 2.0 * thr and amps[-1] < 0.5 * thr, amps[-3:]
+    crossing, _ = _steps(model, threshold_m=bif.STEPS_THRESHOLD)
+    a = crossing.detail["amplitude_m"]
+    assert 0.5 * bif.STEPS_THRESHOLD < a[-1] < bif.STEPS_THRESHOLD < a[-2] < 2.0 * bif.STEPS_THRESHOLD, a[-3:]
+    assert crossing.critical_speed_m_s > 1.05 * r.critical_speed_m_s
+
+
+def test_steps_and_ramp_agree_on_profiles(model):
+    """Two time-domain methods on the same rule: the steps (speed lowered in steps, each run settled) and the ramp
+    (the speed falling at 1, 0.5 and 0.25 km/h/s, extrapolated to rate zero) give the fold within 2 % (the issue's
+    target; measured 1.1 %)."""
+    r, Vc = _steps(model)
+    ramp = bif.ramp_method(model.centred_linearisation(), (0.4 * Vc, 1.5 * Vc))
+    assert ramp.settings["threshold_m"] == pytest.approx(r.settings["threshold_m"])
+    assert ramp.critical_speed_m_s == pytest.approx(r.critical_speed_m_s, rel=0.02)

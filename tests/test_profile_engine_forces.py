@@ -10,7 +10,8 @@ Measured (184.94 km/h, Shen-Hedrick-Elkins): with the twin's axles at the refere
 and ``Q_psi`` agree within 0.3 % at every shift from 0.1 mm to 6 mm; the twin's spin hinge then takes a torque
 ``-sum(r_c F_x)`` of up to 7.9 kN m (the drive torque the reference's fixed spin implies), and at its torque-free
 spin (what its free hinge settles to within milliseconds) ``Q_psi`` is 30 % larger and ``Q_Y`` 30 % smaller at
-6 mm, while at 0.1 mm (the tread alone) both change by less than 1 %.
+6 mm, while at 0.1 mm (the tread alone) both change by less than 1 %. The twin on profiles therefore holds its
+spin at ``V / r_c0`` by default (tests/test_twin_axle_spin.py); these tests set the spin rate explicitly.
 """
 
 from __future__ import annotations

@@ -396,7 +396,10 @@ def _klingel_run(tmp_path, setup):
     p = P.replace(K_tz=1e9, C_tz=P["C_tz"] * math.sqrt(10.0))
     veh = load_vehicle(str(path)).with_contact(setup)
     V, dt = 5.0, 2e-4
-    m = build_model(p, vehicle=veh, dt=dt)
+    # Klingel's motion is pure rolling of a torque-free wheelset: its spin follows the mean rolling radius of the
+    # two wheels, which S1002 moves at 3 mm; the twin's default on profiles holds the spin at V / r_c0 (the
+    # reference's model), which makes the wavelength 5 % longer (7.78 m against 7.39 m)
+    m = build_model(p, vehicle=veh, dt=dt, axle_spin="free")
     info = profile_info(p, veh)
     x0 = np.zeros(8)  # released at Y = 3 mm, resting on both rails (the twin's own rigid height and roll there)
     k = int(np.argmin(np.abs(info.sweep["Y"] - 3e-3)))
@@ -498,7 +501,8 @@ def test_energy_is_conserved_without_creep_and_damping(tmp_path, monkeypatch):
     veh = load_vehicle(str(path)).with_contact(_cone_pair(monkeypatch, 0.05, 0.02))
     drift = []
     for dt in (2e-4, 1e-4):
-        m = build_model(p, vehicle=veh, dt=dt)
+        # the free axle: a held spin is a drive that does work (and its armature's kinetic energy swamps the rest)
+        m = build_model(p, vehicle=veh, dt=dt, axle_spin="free")
         m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
         d = mujoco.MjData(m)
         x0 = np.zeros(8)

@@ -346,12 +346,35 @@ START_JUMP_FRACTION = 0.25
 def default_start_amplitude(model: TruckModel) -> float:
     """The continuation's start amplitude [m] (:data:`CONE_START_AMPLITUDE`, lowered on profiles below the
     first jump of the main contact: S1002 / 60E1 at 1:40 jumps at 0.25 mm, so 0.06 mm)."""
+    first = _first_jump_shift(model)
+    if first is None:
+        return CONE_START_AMPLITUDE
+    return min(CONE_START_AMPLITUDE, START_JUMP_FRACTION * first)
+
+
+#: The steps method's threshold on the cone [m]: a limit cycle's peak |Y_w1| above it counts as hunting.
+STEPS_THRESHOLD = 5e-4
+#: On profiles the threshold is at most this fraction of the shift where the main contact first jumps. The cycles
+#: that survive below the Hopf speed on S1002 / 60E1 are those that cross the jump (0.25 mm): the smallest of the
+#: steps' branch keeps 0.34 mm at 81.4 km/h and the next step collapses to 0.03 mm (its fold, 79.8 km/h). The cone's
+#: 0.5 mm would cut that branch where it shrinks through 0.5 mm (90.9 km/h), a threshold's crossing, not the fold.
+JUMP_THRESHOLD_FRACTION = 0.5
+
+
+def _first_jump_shift(model: TruckModel) -> float | None:
+    """The shift [m] where the main contact of the model's tables first jumps (None: the cone, or no jump)."""
     tables = getattr(model, "contact_tables", None)
     jumps = [] if tables is None else tables.info.get("main_contact_jumps") or []
-    if tables is None or not jumps:
-        return CONE_START_AMPLITUDE
-    first = min(int(j["index"]) for j in jumps) * float(tables.step)
-    return min(CONE_START_AMPLITUDE, START_JUMP_FRACTION * max(first, float(tables.step)))
+    if not jumps:
+        return None
+    return max(min(int(j["index"]) for j in jumps), 1) * float(tables.step)
+
+
+def default_threshold(model: TruckModel) -> float:
+    """The threshold [m] of the steps method (and of the ramp on profiles): :data:`STEPS_THRESHOLD`, on profiles
+    at most :data:`JUMP_THRESHOLD_FRACTION` of the first jump's shift (0.125 mm on S1002 / 60E1 at 1:40)."""
+    first = _first_jump_shift(model)
+    return STEPS_THRESHOLD if first is None else min(STEPS_THRESHOLD, JUMP_THRESHOLD_FRACTION * first)
 
 
 def _hopf_start(model: TruckModel, lo: float, hi: float, start_amplitude: float, smoothing: float = 0.0):
@@ -932,7 +955,7 @@ def steps_method(
     step_m_s: float = 0.5,
     run_s: float = 12.0,
     window_s: float = 4.0,
-    threshold_m: float = 5e-4,
+    threshold_m: float | None = None,
     disturbance_m: float | None = None,
     dt_max: float = 2.5e-3,
     refine: int = 3,
@@ -948,10 +971,11 @@ def steps_method(
     yet sustained runs on for up to :data:`_EXTEND_RUNS` more runs of
     ``run_s`` (:func:`_settled_step`) before it counts as quiet. Between the last hunting and the first quiet
     step the speed is bisected ``refine`` times, each trial starting from
-    the last hunting state.
+    the last hunting state. ``threshold_m`` [m]: None, :func:`default_threshold`.
     """
     t0 = time.perf_counter()
     lo, hi = speed_range_m_s
+    threshold_m = default_threshold(model) if threshold_m is None else float(threshold_m)
     disturbance_m = _disturbance(model, disturbance_m)
     x = model.disturbed_state(disturbance_m)
     V = hi
@@ -1010,13 +1034,16 @@ def ramp_method(
 
     The hunting has died out when the peak |Y_w1| over the last 1.5 s (longer
     than a hunting period) stays below ``threshold_m``, by default half the
-    flange clearance: the wheelset has left flange contact and its motion
-    spirals in. With two or more rates the result is extrapolated linearly to
-    rate zero, and the bias of each rate (its speed minus the extrapolation)
-    is reported.
+    flange clearance on the cone (the wheelset has left flange contact and its
+    motion spirals in) and the steps method's :func:`default_threshold` on
+    profiles (there the cycle shrinks through the flange clearance without a
+    fold, down to the one where it no longer crosses the contact's jump).
+    With two or more rates the result is extrapolated linearly to rate zero,
+    and the bias of each rate (its speed minus the extrapolation) is reported.
     """
     if threshold_m is None:
-        threshold_m = 0.5 * model.flange_clearance_m
+        threshold_m = (0.5 * model.flange_clearance_m if _first_jump_shift(model) is None
+                       else default_threshold(model))
     t0 = time.perf_counter()
     lo, hi = speed_range_m_s
     disturbance_m = _disturbance(model, disturbance_m)

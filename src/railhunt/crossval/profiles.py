@@ -9,13 +9,18 @@ issue (:data:`PROFILE_TARGETS`), each at a speed chosen by a stated rule from th
    (:func:`railhunt.analysis.bifurcation.steps_method`, :func:`railhunt.mujoco_twin.steps_method_mujoco`):
    speeds from :data:`STEPS_RANGE` times the reference's Hopf speed (its linearisation at the centred state),
    steps of :data:`STEPS_STEP` times it, the leading wheelset started at the reference's flange clearance
-   (the shift where its rigid main contact reaches 60 degrees). Target: within 3 %.
+   (the shift where its rigid main contact reaches 60 degrees), the threshold of
+   :func:`railhunt.analysis.bifurcation.default_threshold` on the reference's tables (half the shift of the
+   first jump of the main contact). Target: within 3 %.
 2. **Trajectories below the nonlinear critical speed**: both engines at :data:`BELOW_FACTOR` times the lower of
    the reference's nonlinear critical speed and its Hopf speed (the steps method's criterion can stop above the
    Hopf speed where the reference's branch relaxes slowly, docs/profile-model.md section 10: there the centred
    state is already unstable), from ``Y_w1`` = :data:`BELOW_START_M`, :data:`BELOW_RUN_S`; the NRMS
    of :func:`railhunt.crossval.cone.dof_comparison` (RMS of the difference over the RMS of the
    reference's signal, the cone's definition) of the target DOFs. Target: within 2 %.
+   Beside it, the run's own floor: the reference against itself with its tables at half the step
+   (:func:`table_step_floor`), the spread that the tables' discretisation alone leaves in that run; where it is
+   as large as the engines' difference, the run cannot judge the engines at the target's level.
    Beside it, not one of the issue's targets, the same at :data:`BELOW_FACTOR` times the Hopf speed from a
    start ten times smaller (:data:`SMALL_START_M`): a motion on the tread alone (the flange region carries
    nothing), the check of the two engines' first-order agreement that the mutation tests use.
@@ -44,7 +49,7 @@ from ..vehicles import Vehicle, load_vehicle
 from .cone import dof_comparison, target_dofs
 
 __all__ = ["PROFILE_TARGETS", "ProfileCrossval", "crossval_profiles", "flange_region_shift", "small_transient",
-           "SMALL_START_M",
+           "SMALL_START_M", "table_step_floor",
            "BELOW_FACTOR", "BELOW_START_M", "BELOW_RUN_S", "STEPS_RANGE", "STEPS_STEP", "FLANGE_RUN_S",
            "FLANGE_WINDOW_S"]
 
@@ -243,6 +248,9 @@ class ProfileCrossval:
             L.append(f"  below: {_kmh(b['speed_m_s'])} km/h ({b['rule'] or 'as given'}), {init}, "
                      f"{b['duration_s']:g} s; NRMS " + ", ".join(
                          f"{d} {_pct(b['dofs'][d]['nrms'])}" for d in self.target_dofs))
+            if b.get("reference_half_table_step_nrms"):
+                L.append("    its floor, the reference against itself on tables of half the step: NRMS " + ", ".join(
+                    f"{d} {_pct(b['reference_half_table_step_nrms'][d])}" for d in self.target_dofs))
         if self.small is not None:
             b = self.small
             L.append(f"  small transient (no target): {_kmh(b['speed_m_s'])} km/h ({b['rule']}), Y_w1 = "
@@ -294,6 +302,20 @@ def _pair_run(model, p, veh, law, V: float, T: float, h: float, x0: np.ndarray, 
     return rows, ref, muj
 
 
+def table_step_floor(model, V: float, T: float, h: float, x0: np.ndarray, reference, dofs) -> dict[str, float]:
+    """The reference's run from ``x0`` at ``V`` [m/s] for ``T`` [s] again on tables of half the step: per DOF the
+    NRMS (:func:`~railhunt.crossval.cone.dof_comparison`) of that run against ``reference`` (the run on the
+    model's own tables)."""
+    from ..model.profile_model import ProfileVehicleModel
+    from ..wheel_rail.profile_contact import contact_tables
+
+    T0 = model.contact_tables
+    fine = ProfileVehicleModel(model.params, model.law, model.vehicle, model.amplitude_m,
+                               tables=contact_tables(model.contact, 0.5 * T0.step))
+    run = simulate(fine, V, T, h, dict(zip(fine.state_names, np.asarray(x0, float))))
+    return {d: float(dof_comparison(reference.t, reference[d], run[d], 0.0)["nrms"]) for d in dofs}
+
+
 def _run_record(V: float, T: float, init: Mapping[str, float], t_start: float, rows, rule) -> dict[str, Any]:
     return {"speed_m_s": float(V), "speed_km_h": float(V) * 3.6, "duration_s": float(T),
             "initial": {k: float(v) for k, v in init.items()}, "t_start_s": float(t_start), "dofs": rows, "rule": rule}
@@ -302,8 +324,8 @@ def _run_record(V: float, T: float, init: Mapping[str, float], t_start: float, r
 def small_transient(params=None, vehicle: "Vehicle | str | None" = None, law=None, dt: float | None = None,
                     duration_s: float = BELOW_RUN_S, model=None, hopf_speed_m_s: float | None = None) -> dict[str, Any]:
     """Both engines at :data:`BELOW_FACTOR` times the reference's Hopf speed from ``Y_w1`` =
-    :data:`SMALL_START_M` for ``duration_s`` [s]: the run record (``dofs``: the comparison by DOF) of
-    :attr:`ProfileCrossval.small`.
+    :data:`SMALL_START_M` for ``duration_s`` [s]: the run record (``dofs``: the comparison by DOF;
+    ``reference_half_table_step_nrms``: :func:`table_step_floor`) of :attr:`ProfileCrossval.small`.
 
     ``model`` and ``hopf_speed_m_s`` (the reference model on the vehicle's profiles, its Hopf speed [m/s]) are
     computed where not given.
@@ -323,9 +345,12 @@ def small_transient(params=None, vehicle: "Vehicle | str | None" = None, law=Non
         raise RailhuntError("the reference has no linear critical speed at the centred state in the default range")
     init = {f"Y_{veh.wheelsets[0].name}": SMALL_START_M}
     V = BELOW_FACTOR * hopf
-    rows, _r, _m = _pair_run(model, p, veh, law, V, duration_s, h, initial_state(init, model), target_dofs(veh),
-                             0.0, False)
-    return _run_record(V, duration_s, init, 0.0, rows, f"{BELOW_FACTOR:g} x the reference's Hopf speed")
+    x0 = initial_state(init, model)
+    rows, ref, _m = _pair_run(model, p, veh, law, V, duration_s, h, x0, target_dofs(veh), 0.0, False)
+    rec = _run_record(V, duration_s, init, 0.0, rows, f"{BELOW_FACTOR:g} x the reference's Hopf speed")
+    rec["reference_half_table_step_nrms"] = table_step_floor(model, V, duration_s, h, x0[:2 * veh.n_dof], ref,
+                                                             target_dofs(veh))
+    return rec
 
 
 def crossval_profiles(
@@ -361,7 +386,7 @@ def crossval_profiles(
     ProfileCrossval
     """
     from ..analysis import critical_speed
-    from ..analysis.bifurcation import steps_method
+    from ..analysis.bifurcation import default_threshold, steps_method
     from ..model import VehicleModel
     from ..wheel_rail import creep_law
     from ..mujoco_twin.model import model_parameters
@@ -384,18 +409,21 @@ def crossval_profiles(
     rng = (STEPS_RANGE[0] * hopf, STEPS_RANGE[1] * hopf)
     step = STEPS_STEP * hopf
     start = model.flange_clearance_m
-    steps = {"reference": steps_method(model, rng, step_m_s=step, disturbance_m=start),
-             "mujoco": steps_method_mujoco(p, rng, vehicle=veh, law=law, step_m_s=step, disturbance_m=start)}
+    thr = default_threshold(model)
+    steps = {"reference": steps_method(model, rng, step_m_s=step, disturbance_m=start, threshold_m=thr),
+             "mujoco": steps_method_mujoco(p, rng, vehicle=veh, law=law, step_m_s=step, disturbance_m=start,
+                                           threshold_m=thr)}
     vnl = steps["reference"].critical_speed_m_s
     below = None
     V_b = below_speed_m_s if below_speed_m_s is not None else BELOW_FACTOR * (hopf if vnl is None else min(vnl, hopf))
     if V_b is not None:
         init = dict(below_initial) if below_initial is not None else {f"Y_{veh.wheelsets[0].name}": BELOW_START_M}
         x0 = initial_state(init, model)
-        rows, _r, _m = _pair_run(model, p, veh, law, V_b, below_duration_s, h, x0, dofs, 0.0, progress)
+        rows, ref_b, _m = _pair_run(model, p, veh, law, V_b, below_duration_s, h, x0, dofs, 0.0, progress)
+        floor = table_step_floor(model, V_b, below_duration_s, h, x0[:2 * veh.n_dof], ref_b, dofs)
         below = {"speed_m_s": float(V_b), "speed_km_h": float(V_b) * 3.6, "duration_s": float(below_duration_s),
                  "initial": {k: float(v) for k, v in init.items()}, "t_start_s": 0.0, "dofs": rows,
-                 "rule": None if below_speed_m_s is not None else
+                 "reference_half_table_step_nrms": floor, "rule": None if below_speed_m_s is not None else
                  f"{BELOW_FACTOR:g} x the lower of the reference's V_nl (steps) and its Hopf speed"}
     small = small_transient(p, veh, law, h, BELOW_RUN_S, model=model, hopf_speed_m_s=hopf)
     V_f = rng[1]
@@ -415,7 +443,8 @@ def crossval_profiles(
                "inclination": _f(getattr(c, "inclination", None)),
                "gauge_mm": None if getattr(c, "gauge", None) is None else float(c.gauge) * 1e3,
                "flange_back_mm": None if getattr(c, "flange_back", None) is None else float(c.flange_back) * 1e3}
-    settings = {"dt_s": h, "steps_range_m_s": list(rng), "steps_step_m_s": step, "steps_start_m": float(start),
+    settings = {"dt_s": h, "table_step_m": float(model.contact_tables.step), "steps_range_m_s": list(rng), "steps_step_m_s": step, "steps_start_m": float(start),
+                "steps_threshold_m": float(thr),
                 "below_factor": BELOW_FACTOR, "flange_run_s": FLANGE_RUN_S, "flange_window_s": FLANGE_WINDOW_S}
     return ProfileCrossval(veh.name, getattr(p, "name", "custom"), getattr(law, "name", str(law)), contact, hopf,
                            steps, below, flange, dofs, settings, small)

@@ -43,7 +43,7 @@ from .mjcf import (
 from .passive import held_off
 
 __all__ = ["MODEL_DIR", "TRUCK_XML", "SCENE_XML", "INTEGRATORS", "build_spec", "build_model", "params_from_model",
-           "vehicle_xml", "model_parameters", "profile_info", "profile_section_of", "PROFILE_USERDATA"]
+           "vehicle_xml", "model_parameters", "AXLE_SPINS", "SPIN_HOLD_FACTOR", "profile_info", "profile_section_of", "PROFILE_USERDATA"]
 
 #: models/truck of the repository (the Menagerie-style folder of the twin), shipped in the wheel.
 MODEL_DIR = model_dir("truck")
@@ -56,6 +56,22 @@ INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
 VARIANTS = ("geometric", "linear")
+#: The axle spin models of the twin. ``"held"``: the spin rate stays at the rolling state's ``V / r_c0``, the
+#: reference model's assumption (the paper's 12 DOF have no spin coordinate: its longitudinal creepages take the
+#: axle at its nominal rate). ``"free"``: the torque-free axle of an unpowered wheelset, whose rate the
+#: longitudinal creep torque changes. The default (``axle_spin=None``) is ``"held"`` on profiles and ``"free"`` on
+#: the cone: on the cone the spin perturbation decouples from the lateral dynamics to first order (the creep
+#: torques of the two wheels cancel; docs/crossval.md section 3) and the twin keeps the free hinge its cone
+#: cross-validation measured; on profiles the flange's larger rolling radius gives the axle a creep torque of
+#: first order (7.9 kN m at the flange, 185 km/h), and a free hinge there is a different model from the
+#: reference's (its yaw moment 30 % larger at the flange: docs/crossval.md section 10).
+AXLE_SPINS = ("held", "free")
+#: A held spin is the limit of an infinite polar inertia: the spin hinge's armature is this many times ``I_wy``.
+#: Armature is joint-space inertia only: it does not enter the gyroscopic moments, which MuJoCo computes from the
+#: axle body's own ``I_wy`` and its rate. Under the largest creep torque measured on S1002 / 60E1 (7.9 kN m, the
+#: flange engaged at 185 km/h) the rate of an axle of Table B-1's ``I_wy`` changes by 6e-9 of ``V / r_0`` a
+#: second, against rolling-radius creepages of 1e-4 and more (tests/test_twin_axle_spin.py).
+SPIN_HOLD_FACTOR = 1e8
 
 
 def vehicle_xml(vehicle: "Vehicle | str | None" = None) -> Path | None:
@@ -84,6 +100,7 @@ def build_spec(
     separation: float = TENDON_SEPARATION,
     xml_path: str | Path | None = None,
     vehicle: "Vehicle | str | None" = None,
+    axle_spin: str | None = None,
 ) -> mujoco.MjSpec:
     """Load a vehicle's model file (default the truck's ``truck.xml``) and write a parameter set into it.
 
@@ -108,6 +125,9 @@ def build_spec(
         It must be a railhunt model of ``vehicle``.
     vehicle : Vehicle or str, optional
         The vehicle (:func:`railhunt.vehicles.load_vehicle`; default the truck).
+    axle_spin : {"held", "free"}, optional
+        The axle spin model (:data:`AXLE_SPINS`): held at the rolling state's rate (the reference model's), or
+        free (torque-free, an unpowered wheelset). Default: held on profiles, free on the cone.
 
     Returns
     -------
@@ -119,6 +139,10 @@ def build_spec(
         raise RailhuntError(f"integrator {integrator!r}: allowed {', '.join(INTEGRATORS)}")
     if variant not in VARIANTS:
         raise RailhuntError(f"variant {variant!r}: allowed {', '.join(VARIANTS)}")
+    if axle_spin is None:
+        axle_spin = "held" if veh.contact_setup() is not None else "free"
+    if axle_spin not in AXLE_SPINS:
+        raise RailhuntError(f"axle_spin {axle_spin!r}: allowed {', '.join(AXLE_SPINS)}")
     if not (np.isfinite(dt) and dt > 0):
         raise RailhuntError(f"dt = {dt!r} s: must be finite and > 0")
     if not (np.isfinite(separation) and separation > 0):
@@ -149,6 +173,7 @@ def build_spec(
             (mass, inertia), (m_ax, I_ax) = wheelset_inertias(p)
             axle = spec.body(axle_name(names[b]))
             axle.mass, axle.inertia, axle.ipos = m_ax, I_ax, (0.0, 0.0, 0.0)
+            spec.joint(f"beta_{b}").armature = SPIN_HOLD_FACTOR * p["I_wy"] if axle_spin == "held" else 0.0
             for name, pos in contact_sites(b, p).items():
                 spec.site(name).pos = pos
             for name, (_typ, size, pos, _rgba) in spin_marker_geoms(b, p, veh).items():

@@ -29,15 +29,15 @@ from .callback import WheelRailCallback, spin_joint_addresses, write_block
 from .model import build_model, model_parameters
 from .simulate import _check_derailment, reference_addresses, state_to_data
 
-__all__ = ["steps_method_mujoco"]
+__all__ = ["steps_method_mujoco", "first_jump_shift"]
 
 
 class _Runner:
     """One twin model and data stepped at changing speeds (the callback's speed in the model's block)."""
 
-    def __init__(self, p, veh: Vehicle, law: CreepLaw, dt: float):
+    def __init__(self, p, veh: Vehicle, law: CreepLaw, dt: float, axle_spin: str | None = None):
         self.veh = veh
-        self.m = build_model(p, dt=dt, vehicle=veh)
+        self.m = build_model(p, dt=dt, vehicle=veh, axle_spin=axle_spin)
         self.d = mujoco.MjData(self.m)
         self.law = law
         self.dt = dt
@@ -101,6 +101,23 @@ def _settled_run(r: "_Runner", run_s: float, window_s: float, threshold: float, 
     return run_until_settled(lambda: r.run(run_s, window_s), threshold, sustain)
 
 
+def first_jump_shift(params, vehicle) -> float | None:
+    """The smallest shift [m] at which the main contact of the twin's own rigid sweep jumps (its position on the
+    right wheel moves by more than the split rule's :data:`~railhunt.mujoco_twin.profile_setup.JUMP_MIN` between
+    neighbouring shifts); None on the cone or without a jump."""
+    from .model import profile_info
+    from .profile_setup import JUMP_MIN
+
+    info = profile_info(params, vehicle)
+    if info is None:
+        return None
+    Y, u = np.asarray(info.sweep["Y"]), np.asarray(info.sweep["u"])
+    big = np.flatnonzero(np.abs(np.diff(u)) > JUMP_MIN)
+    if big.size == 0:
+        return None
+    return float(np.min(np.minimum(np.abs(Y[big]), np.abs(Y[big + 1]))))
+
+
 def steps_method_mujoco(
     params: ParameterSet | None,
     speed_range_m_s: tuple[float, float],
@@ -109,11 +126,12 @@ def steps_method_mujoco(
     step_m_s: float = 0.5,
     run_s: float = 12.0,
     window_s: float = 4.0,
-    threshold_m: float = 5e-4,
+    threshold_m: float | None = None,
     disturbance_m: float = 8e-3,
     dt: float = 1e-3,
     refine: int = 3,
     sustain: float = 0.998,
+    axle_spin: str | None = None,
 ):
     """The twin's nonlinear critical speed by the steps method (module docstring).
 
@@ -129,6 +147,12 @@ def steps_method_mujoco(
         As for :func:`railhunt.analysis.steps_method` [m/s, s, s, m, m, -, -].
     dt : float
         MuJoCo's RK4 step [s].
+    threshold_m : float, optional
+        [m]; None: the reference's rule (:func:`railhunt.analysis.bifurcation.default_threshold`) on the twin's own
+        rigid sweep (:func:`first_jump_shift`).
+    axle_spin : {"held", "free"}, optional
+        The twin's axle spin model (:data:`railhunt.mujoco_twin.model.AXLE_SPINS`; default: held on profiles, free
+        on the cone).
 
     Returns
     -------
@@ -141,9 +165,14 @@ def steps_method_mujoco(
     veh = load_vehicle(vehicle)
     p = model_parameters(params, veh)
     lo, hi = (float(v) for v in speed_range_m_s)
+    if threshold_m is None:
+        from ..analysis.bifurcation import JUMP_THRESHOLD_FRACTION, STEPS_THRESHOLD
+
+        first = first_jump_shift(p, veh)
+        threshold_m = STEPS_THRESHOLD if first is None else min(STEPS_THRESHOLD, JUMP_THRESHOLD_FRACTION * first)
     settings = {**_steps_settings(step_m_s, run_s, window_s, threshold_m, disturbance_m, sustain), "engine": "mujoco",
                 "dt_s": dt}
-    r = _Runner(p, veh, law, dt)
+    r = _Runner(p, veh, law, dt, axle_spin)
     x0 = np.zeros(len(veh.state_names))
     x0[veh.state_names.index(f"Y_{veh.wheelsets[0].name}")] = disturbance_m
     V = hi

@@ -144,7 +144,7 @@ def nonlinear_case(model, hopf_m_s: float | None) -> dict[str, Any]:
     else:
         out.update(critical_speed_m_s=r.critical_speed_m_s, failure=r.detail.get("failure"),
                    speed_km_h=list(r.detail.get("speed_km_h", [])), amplitude_m=list(r.detail.get("amplitude_m", [])),
-                   resolution_km_h=r.detail.get("resolution_km_h"))
+                   resolution_km_h=r.detail.get("resolution_km_h"), threshold_m=float(r.settings["threshold_m"]))
     if out["failure"] and out["failure"].startswith("no hunting"):
         from ..analysis import modes
 
@@ -190,7 +190,8 @@ def default_steps_attempt(model) -> dict[str, Any]:
         return {"critical_speed_m_s": None, "failure": str(exc), "speed_km_h": [], "amplitude_m": []}
     return {"critical_speed_m_s": m.critical_speed_m_s, "failure": m.detail.get("failure"),
             "speed_km_h": list(m.detail.get("speed_km_h", [])), "amplitude_m": list(m.detail.get("amplitude_m", [])),
-            "step_km_h": m.settings["step_km_h"], "run_s": m.settings["run_s"]}
+            "step_km_h": m.settings["step_km_h"], "run_s": m.settings["run_s"],
+            "threshold_m": float(m.settings["threshold_m"])}
 
 
 def compute_profiles_hunting(vehicle: str = "truck", nonlinear: bool = True, params=None) -> dict[str, Any]:
@@ -314,7 +315,7 @@ def nonlinear_markdown(summary: dict[str, Any]) -> str:
         mine = "none" if study is None else f"{_kmh(study)} km/h"
         why = ""
         # the step where it stopped kept a peak above the threshold: it failed the sustain ratio
-        stopped_large = bool(ds["amplitude_m"]) and ds["amplitude_m"][-1] >= _steps_defaults()["threshold_m"]
+        stopped_large = bool(ds["amplitude_m"]) and ds["amplitude_m"][-1] >= ds["threshold_m"]
         if study is not None and ds["critical_speed_m_s"] is not None and stopped_large and \
                 abs(study - ds["critical_speed_m_s"]) > 0.01 * study:
             why = (" The two differ by more than 1 %: a step's cycle judged after the shorter run has not settled "
@@ -333,7 +334,16 @@ def _steps_defaults() -> dict[str, float]:
     from ..analysis.bifurcation import steps_method
 
     p = inspect.signature(steps_method).parameters
-    return {k: p[k].default for k in ("window_s", "threshold_m", "sustain", "refine", "run_s")}
+    return {k: p[k].default for k in ("window_s", "sustain", "refine", "run_s")}
+
+
+def _thresholds(summaries) -> str:
+    """The spread of the steps' thresholds over the study's cases [mm] (each case's own rule)."""
+    thr = [c["steps"]["threshold_m"] for x in summaries for c in x["cases"] if "threshold_m" in c.get("steps", {})]
+    if not thr:
+        return "its rule's"
+    lo, hi = min(thr) * 1e3, max(thr) * 1e3
+    return f"{lo:.3g} mm" if abs(hi - lo) < 1e-9 else f"{lo:.3g} to {hi:.3g} mm over the cases"
 
 
 def _intro(summaries) -> str:
@@ -360,9 +370,13 @@ critical speed by the steps method (`railhunt.analysis.bifurcation.steps_method`
 `railhunt bifurcation --method steps`): from a start at the flange contact at {s['range_factors'][1]:g} times the
 Hopf speed, the speed lowered in steps of {100 * s['steps_fraction']:g} % of the Hopf speed, each run
 {s['steps_run_s']:g} s from the last hunting state (the command's default runs {dft['run_s']:g} s), a step hunting while the peak
-|Y_w1| of its last {dft['window_s']:g} s is at least {dft['threshold_m'] * 1e3:g} mm and {dft['sustain']:g} of the peak of the
+|Y_w1| of its last {dft['window_s']:g} s is at least the threshold and {dft['sustain']:g} of the peak of the
 {dft['window_s']:g} s before, the last interval bisected {dft['refine']} times; down to
-{s['range_factors'][0]:g} times the Hopf speed. A run that leaves the tables' range stops with its derailment line."""
+{s['range_factors'][0]:g} times the Hopf speed. A run that leaves the tables' range stops with its derailment line.
+The threshold is the method's rule on profiles (`railhunt.analysis.bifurcation.default_threshold`: half the shift
+at which the main contact first jumps, at most the cone's 0.5 mm): {_thresholds(summaries)}. Where the contact jumps
+near the centre, the cycles that survive below the Hopf speed are those that cross the jump, so the last step above
+the threshold is the fold of the branch, not the speed where a shrinking cycle passes a fixed amplitude."""
 
 
 def profiles_hunting_markdown(summaries: list[dict[str, Any]], figure_dir: str = "figures",
