@@ -494,7 +494,11 @@ ROLL_STATES = ((0.0, 0.0), (0.0, 1e-4), (2e-4, 0.0), (2e-4, 1e-4))
 def roll_off_pose(V: float) -> list[dict]:
     """Both engines' ``Q_Y`` [N] and ``Q_psi`` [N m] on ``w1`` at :data:`ROLL_STATES` (scripts/compare_profile_forces.py),
     with the left tread contact's lateral position [m] in each."""
-    import compare_profile_forces as cpf
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_profile_forces", ROOT / "scripts" / "compare_profile_forces.py")
+    cpf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cpf)
 
     ref, m, veh, law = cpf.engines(V)
     rows = []
@@ -573,8 +577,9 @@ def step_study(V: float, start: float = 1e-3, T: float = 5.0, steps=(1e-3, 5e-4,
 def profiles_section() -> list[str]:
     """Section 10: the two engines on S1002 / 60E1 against the issue's targets (`railhunt crossval --wheel S1002
     --rail 60E1`), and what the comparison shows about the differences."""
-    from railhunt.crossval.profiles import (BELOW_FACTOR, FLANGE_WINDOW_S, PROFILE_TARGETS,
-                                                        STEPS_RANGE, STEPS_STEP, crossval_profiles)
+    from railhunt.crossval.profiles import (BELOW_FACTOR, BELOW_HALVINGS, BELOW_START_M, FLANGE_WINDOW_S,
+                                            FLOOR_FRACTION, PROFILE_TARGETS, STEPS_RANGE, STEPS_STEP,
+                                            crossval_profiles)
 
     r = crossval_profiles(vehicle=_profile_vehicle())
     d = r.to_dict()
@@ -589,14 +594,16 @@ def profiles_section() -> list[str]:
       f"comes from a rule on the reference's own numbers: its Hopf speed (the linearisation at the centred state) is "
       f"{d['hopf_speed_m_s'] * 3.6:.2f} km/h; the steps method runs in both engines from {STEPS_RANGE[1]:g} to "
       f"{STEPS_RANGE[0]:g} times it in steps of {100 * STEPS_STEP:g} % of it, from the flange clearance; the transient "
-      f"runs at {BELOW_FACTOR:g} times the lower of the reference's nonlinear and Hopf speeds from `Y_w1` = 1 mm for 5 s; "
+      f"runs at {BELOW_FACTOR:g} times the lower of the reference's nonlinear and Hopf speeds for 5 s, from a start of "
+      f"`Y_w1` set by the floor rule of item 4; "
       f"the limit cycle at the steps' top speed ({d['flange_run']['speed_km_h']:.2f} km/h) over the last "
       f"{FLANGE_WINDOW_S:g} s of 20 s.\n")
     w("| quantity | reference | MuJoCo | measured | issue's target | met |")
     w("|---|---|---|---|---|---|")
     b, f = d["below"], d["flange_run"]
     worst_nrms = max(LAT, key=lambda k: b["dofs"][k]["nrms"])
-    w(f"| trajectories below V_nl ({b['speed_km_h']:.2f} km/h, 1 mm): largest NRMS (`{worst_nrms}`) | | | "
+    w(f"| trajectories below V_nl ({b['speed_km_h']:.2f} km/h, {next(iter(b['initial'].values())) * 1e3:g} mm): "
+      f"largest NRMS (`{worst_nrms}`) | | | "
       f"{_pct(b['dofs'][worst_nrms]['nrms'])} | {100 * PROFILE_TARGETS['nrms']:g} % | "
       f"{'yes' if r.largest_nrms() < PROFILE_TARGETS['nrms'] else 'no'} |")
     for key, label in (("amplitude", "limit cycle amplitude"), ("frequency_hz", "limit cycle frequency [Hz]")):
@@ -658,9 +665,10 @@ def profiles_section() -> list[str]:
       f"{nl['reference'] * 3.6:.2f} km/h; held, {nl['mujoco'] * 3.6:.2f} km/h). On the cone the twin keeps the free "
       "hinge that its cross-validation measured (section 3: there the two wheels' creep torques cancel to first "
       "order).\n")
-    study = step_study(d["below"]["speed_m_s"])
-    w("3. **Not the time step.** The transient of the first table at halved steps: the largest NRMS between the "
-      "engines, and each engine's own change to the next finer step:\n")
+    start = next(iter(d["below"]["initial"].values()))
+    study = step_study(d["below"]["speed_m_s"], start=start)
+    w(f"3. **Not the time step.** The transient of the first table (from {start * 1e3:g} mm) at halved steps: the "
+      "largest NRMS between the engines, and each engine's own change to the next finer step:\n")
     w("| dt [s] | reference against MuJoCo [%] | reference, to dt / 2 [%] | MuJoCo, to dt / 2 [%] |")
     w("|---|---|---|---|")
     for row in study:
@@ -668,21 +676,24 @@ def profiles_section() -> list[str]:
           + " | ".join("" if row[k] is None else _pct(row[k]) for k in ("reference", "mujoco")) + " |")
     w("\n   The difference between the engines stays where it is as the step falls, and each engine has converged "
       "in its step.\n")
-    crossings = "; ".join(f"{a:.3f} / {b:.3f} ({p * 1e3:.2f} mm)" for a, b, p in zero_crossings(d["below"]["speed_m_s"]))
-    fl = d["below"]["reference_half_table_step_nrms"]
+    crossings = "; ".join(f"{a:.3f} / {b:.3f} ({p * 1e3:.2f} mm)"
+                          for a, b, p in zero_crossings(d["below"]["speed_m_s"], start=BELOW_START_M))
     small_floor = max(sm["reference_half_table_step_nrms"].values())
-    worst_fl = max(LAT, key=lambda k: fl[k])
-    w(f"4. **The run is ill-conditioned: its floor.** The same transient of the reference on tables of half the step "
-      f"({0.5 * d['settings']['table_step_m'] * 1e3:g} mm instead of {d['settings']['table_step_m'] * 1e3:g} mm) differs from "
-      f"the reference's own run by an NRMS of {_pct(fl[worst_fl])} (`{worst_fl}`), as much as the two engines differ. "
-      "The transient decays through the shift of 0.25 mm where the main contact jumps: a change of the model far "
-      "below the target's 2 % (the tables' discretisation) changes the run as much as the other engine does. The "
-      "two engines' upward zero crossings of `Y_w1` [s], and the peak |`Y_w1`| of the reference's half period "
-      f"before each: {crossings}. The offset appears while the amplitude falls through the jump's band and then "
-      "stays. The small transient, which stays on one side of "
-      "the jump, changes by "
-      f"{_pct(small_floor)} with the same halving. So the 2 % target cannot be judged on a run through the jump; "
-      "the small transient is the run that judges the engines' first-order agreement.\n")
+    w(f"4. **The transient's start: the floor rule.** A run judges the engines at the target's 2 % only if its own "
+      f"discretisation moves it by much less: the start is the first of {BELOW_START_M * 1e3:g} mm halved up to "
+      f"{BELOW_HALVINGS} times whose floor, the reference against itself on tables of half the step "
+      f"({0.5 * d['settings']['table_step_m'] * 1e3:g} mm instead of {d['settings']['table_step_m'] * 1e3:g} mm), is "
+      f"below {FLOOR_FRACTION:g} of the target. Every start tried, at {d['below']['speed_km_h']:.2f} km/h:\n")
+    w("| start Y_w1 [mm] | floor: reference, tables halved [%] | reference against MuJoCo [%] |")
+    w("|---|---|---|")
+    for x in d["below"]["starts"]:
+        w(f"| {next(iter(x['initial'].values())) * 1e3:g} | {_pct(x['floor_nrms'])} | {_pct(x['nrms'])} |")
+    w("\n   The starts above the shift where the main contact jumps decay through the jump, and there the tables' "
+      "discretisation changes the run as much as the other engine does. The two engines' upward zero crossings of "
+      f"`Y_w1` [s] from {BELOW_START_M * 1e3:g} mm, and the peak |`Y_w1`| of the reference's half period before each: "
+      f"{crossings}. The offset appears while the amplitude falls through the jump's band and then stays. Below the "
+      f"jump the floor is small (the small transient's is {_pct(small_floor)}), and the engines' "
+      "difference is their first-order one (item 5).\n")
     rolls = roll_off_pose(d["small_transient"]["speed_m_s"])
     w("5. **The roll off the rigid pose.** The reference's tables hold each contact where the rigid search put it "
       "for the shift (section 5 of the model note: a roll off the rigid pose changes the gaps, to first order, not "

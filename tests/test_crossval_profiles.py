@@ -20,7 +20,8 @@ mujoco = pytest.importorskip("mujoco")
 from railhunt.cli import main  # noqa: E402
 from railhunt.mujoco_twin import profile_setup  # noqa: E402
 from railhunt.mujoco_twin import model as twin_model  # noqa: E402
-from railhunt.crossval.profiles import PROFILE_TARGETS, small_transient  # noqa: E402
+from railhunt.crossval.profiles import (BELOW_START_M, FLOOR_FRACTION, PROFILE_TARGETS,  # noqa: E402
+                                        small_transient)
 from railhunt.wheel_rail import profile_contact  # noqa: E402
 
 import agreements  # noqa: E402
@@ -147,6 +148,18 @@ def test_crossval_on_profiles_reads_back_its_measured_agreement(crossval_json):
     hopf = doc["hopf_speed_m_s"]
     assert doc["below"]["speed_m_s"] == pytest.approx(0.9 * min(nl["reference"], hopf), rel=1e-12)
     assert doc["flange_run"]["speed_m_s"] == pytest.approx(1.5 * hopf, rel=1e-12)
+    # the transient's start: 1 mm halved until the run's floor (the reference on tables of half the step) is below
+    # a tenth of the target; every start tried is reported, and the one used is the first that meets it
+    starts = doc["below"]["starts"]
+    for k, x in enumerate(starts):
+        assert x["initial"] == {"Y_w1": pytest.approx(BELOW_START_M * 0.5 ** k, rel=1e-12)}
+        assert 0.0 <= x["floor_nrms"] and 0.0 < x["nrms"]
+    limit = FLOOR_FRACTION * PROFILE_TARGETS["nrms"]
+    assert all(x["floor_nrms"] >= limit for x in starts[:-1])
+    assert doc["below"]["floor_met"] == (starts[-1]["floor_nrms"] < limit)
+    assert doc["below"]["initial"] == starts[-1]["initial"]
+    assert max(doc["below"]["dofs"][d]["nrms"] for d in LAT) == pytest.approx(starts[-1]["nrms"], rel=1e-12)
+    assert max(doc["below"]["reference_half_table_step_nrms"].values()) == pytest.approx(starts[-1]["floor_nrms"])
     assert nl["relative_difference"] == pytest.approx(abs(nl["mujoco"] - nl["reference"]) / nl["reference"])
     # the flange is engaged in the reference's limit cycle (the rule's speed is high enough)
     assert doc["flange_engaged"] and doc["flange_run"]["peak_Y_w1_m"]["reference"] >= \

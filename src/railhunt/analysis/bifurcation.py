@@ -925,11 +925,12 @@ def _is_hunting(peak: float, ratio: float, threshold: float, sustain: float) -> 
 _EXTEND_RUNS = 4
 
 
-def run_until_settled(run: Callable[[], tuple], threshold: float, sustain: float) -> tuple:
+def run_until_settled(run: Callable[[], tuple], threshold: float, sustain: float, first: tuple | None = None) -> tuple:
     """``run()`` (one run from where the last ended: ``(peak, ratio, ...)``), run again while the motion stays
     above ``threshold`` and is not yet sustained (:data:`_EXTEND_RUNS` more runs at most); its last result.
+    ``first``: the result of a first run made otherwise (the top speed's longer run), then only the runs on.
     The steps method's rule for a step, in both engines."""
-    out = run()
+    out = run() if first is None else first
     for _ in range(_EXTEND_RUNS):
         if not (out[0] >= threshold and out[1] < sustain):
             break
@@ -969,7 +970,8 @@ def steps_method(
     truck is lightly damped below its critical speed, so a transient can
     stay large for a minute). A step above the threshold whose peak is not
     yet sustained runs on for up to :data:`_EXTEND_RUNS` more runs of
-    ``run_s`` (:func:`_settled_step`) before it counts as quiet. Between the last hunting and the first quiet
+    ``run_s`` (:func:`_settled_step`) before it counts as quiet; the top speed's first run is ``2 run_s`` long,
+    under the same rule. Between the last hunting and the first quiet
     step the speed is bisected ``refine`` times, each trial starting from
     the last hunting state. ``threshold_m`` [m]: None, :func:`default_threshold`.
     """
@@ -979,7 +981,17 @@ def steps_method(
     disturbance_m = _disturbance(model, disturbance_m)
     x = model.disturbed_state(disturbance_m)
     V = hi
-    amp, ratio, x = _hunting_amplitude(model, V, x, 2 * run_s, _dt_for(model, V, dt_max), window_s)
+    dt_hi = _dt_for(model, V, dt_max)
+    state = [x]
+
+    def run_on():
+        amp_, ratio_, state[0] = _hunting_amplitude(model, V, state[0], run_s, dt_hi, window_s)
+        return amp_, ratio_, state[0]
+
+    # the top speed: a run twice as long from the disturbance, then the rule of every step (a cycle whose window
+    # peaks still wander by more than the sustain ratio runs on)
+    amp, ratio, x = run_until_settled(run_on, threshold_m, sustain,
+                                      first=_hunting_amplitude(model, V, x, 2 * run_s, dt_hi, window_s))
     if not _is_hunting(amp, ratio, threshold_m, sustain):
         return MethodResult("steps", None, _steps_settings(step_m_s, run_s, window_s, threshold_m, disturbance_m),
                             time.perf_counter() - t0, {"failure": f"no hunting at the highest speed {hi * 3.6:g} km/h"})

@@ -18,9 +18,11 @@ issue (:data:`PROFILE_TARGETS`), each at a speed chosen by a stated rule from th
    state is already unstable), from ``Y_w1`` = :data:`BELOW_START_M`, :data:`BELOW_RUN_S`; the NRMS
    of :func:`railhunt.crossval.cone.dof_comparison` (RMS of the difference over the RMS of the
    reference's signal, the cone's definition) of the target DOFs. Target: within 2 %.
-   Beside it, the run's own floor: the reference against itself with its tables at half the step
-   (:func:`table_step_floor`), the spread that the tables' discretisation alone leaves in that run; where it is
-   as large as the engines' difference, the run cannot judge the engines at the target's level.
+   The start is the first of ``Y_w1`` = :data:`BELOW_START_M` halved 0 to :data:`BELOW_HALVINGS` times whose
+   floor, the reference against itself with its tables at half the step (:func:`table_step_floor`), is below
+   :data:`FLOOR_FRACTION` of the target: on S1002 / 60E1 a transient that decays through the contact's jump is
+   moved by the tables' discretisation as much as by the other engine, and cannot judge the engines at 2 %.
+   Every start tried is reported with its floor and the engines' NRMS (``below["starts"]``).
    Beside it, not one of the issue's targets, the same at :data:`BELOW_FACTOR` times the Hopf speed from a
    start ten times smaller (:data:`SMALL_START_M`): a motion on the tread alone (the flange region carries
    nothing), the check of the two engines' first-order agreement that the mutation tests use.
@@ -49,7 +51,7 @@ from ..vehicles import Vehicle, load_vehicle
 from .cone import dof_comparison, target_dofs
 
 __all__ = ["PROFILE_TARGETS", "ProfileCrossval", "crossval_profiles", "flange_region_shift", "small_transient",
-           "SMALL_START_M", "table_step_floor",
+           "SMALL_START_M", "table_step_floor", "FLOOR_FRACTION", "BELOW_HALVINGS",
            "BELOW_FACTOR", "BELOW_START_M", "BELOW_RUN_S", "STEPS_RANGE", "STEPS_STEP", "FLANGE_RUN_S",
            "FLANGE_WINDOW_S"]
 
@@ -59,9 +61,14 @@ PROFILE_TARGETS = {"nrms": 0.02, "amplitude": 0.05, "frequency_hz": 0.03, "nonli
 #: The transient's speed: this fraction of the lower of the reference's nonlinear critical speed (steps method)
 #: and its Hopf speed.
 BELOW_FACTOR = 0.9
-#: The transient's start, ``Y_w1`` [m] (the cone's cross-validation's default start) and length [s].
+#: The transient's first start, ``Y_w1`` [m] (the cone's cross-validation's default start) and length [s].
 BELOW_START_M = 1e-3
 BELOW_RUN_S = 5.0
+#: The transient's start is halved (at most :data:`BELOW_HALVINGS` times) until the run's floor, the reference
+#: against itself on tables of half the step (:func:`table_step_floor`), is below this fraction of the NRMS
+#: target: a run whose own discretisation moves it by the target's size cannot judge the engines at that size.
+FLOOR_FRACTION = 0.1
+BELOW_HALVINGS = 6
 #: The small transient's start, ``Y_w1`` [m]: the tread contact alone (at S1002 / 60E1's centred pose the flange
 #: region's least gap, 0.80 mm, is above the static penetration, 0.78 mm, and a shift of 0.1 mm keeps it so).
 SMALL_START_M = 1e-4
@@ -207,6 +214,9 @@ class ProfileCrossval:
                            f"{_mm(c['measured'])} mm below the flange region's shift {_mm(c['target'])} mm")
             else:
                 out.append(f"{c['name']}: {_pct(c['measured'])} >= {100 * c['target']:g} %")
+        if self.below is not None and not self.below.get("floor_met", True):
+            out.append(f"the transient's floor stays at or above {100 * FLOOR_FRACTION * PROFILE_TARGETS['nrms']:g} % "
+                       "at every start: its NRMS does not judge the engines")
         for engine, r in self.steps.items():
             if r.critical_speed_m_s is None:
                 out.append(f"steps method of the {engine}: {r.detail.get('failure', 'no nonlinear critical speed')}")
@@ -251,6 +261,10 @@ class ProfileCrossval:
             if b.get("reference_half_table_step_nrms"):
                 L.append("    its floor, the reference against itself on tables of half the step: NRMS " + ", ".join(
                     f"{d} {_pct(b['reference_half_table_step_nrms'][d])}" for d in self.target_dofs))
+            if len(b.get("starts", [])) > 1:
+                L.append("    starts tried (Y_w1 [mm]: floor / engines' NRMS): " + "; ".join(
+                    f"{_mm(next(iter(x['initial'].values())))}: {_pct(x['floor_nrms'])} / {_pct(x['nrms'])}"
+                    for x in b["starts"]))
         if self.small is not None:
             b = self.small
             L.append(f"  small transient (no target): {_kmh(b['speed_m_s'])} km/h ({b['rule']}), Y_w1 = "
@@ -417,13 +431,23 @@ def crossval_profiles(
     below = None
     V_b = below_speed_m_s if below_speed_m_s is not None else BELOW_FACTOR * (hopf if vnl is None else min(vnl, hopf))
     if V_b is not None:
-        init = dict(below_initial) if below_initial is not None else {f"Y_{veh.wheelsets[0].name}": BELOW_START_M}
-        x0 = initial_state(init, model)
-        rows, ref_b, _m = _pair_run(model, p, veh, law, V_b, below_duration_s, h, x0, dofs, 0.0, progress)
-        floor = table_step_floor(model, V_b, below_duration_s, h, x0[:2 * veh.n_dof], ref_b, dofs)
+        yw = f"Y_{veh.wheelsets[0].name}"
+        starts = ([dict(below_initial)] if below_initial is not None else
+                  [{yw: BELOW_START_M * 0.5 ** k} for k in range(BELOW_HALVINGS + 1)])
+        tried = []
+        for init in starts:
+            x0 = initial_state(init, model)
+            rows, ref_b, _m = _pair_run(model, p, veh, law, V_b, below_duration_s, h, x0, dofs, 0.0, progress)
+            floor = table_step_floor(model, V_b, below_duration_s, h, x0[:2 * veh.n_dof], ref_b, dofs)
+            tried.append({"initial": {k: float(v) for k, v in init.items()}, "floor_nrms": max(floor.values()),
+                          "nrms": max(r["nrms"] for r in rows.values())})
+            if tried[-1]["floor_nrms"] < FLOOR_FRACTION * PROFILE_TARGETS["nrms"]:
+                break
         below = {"speed_m_s": float(V_b), "speed_km_h": float(V_b) * 3.6, "duration_s": float(below_duration_s),
                  "initial": {k: float(v) for k, v in init.items()}, "t_start_s": 0.0, "dofs": rows,
-                 "reference_half_table_step_nrms": floor, "rule": None if below_speed_m_s is not None else
+                 "reference_half_table_step_nrms": floor, "starts": tried,
+                 "floor_met": bool(tried[-1]["floor_nrms"] < FLOOR_FRACTION * PROFILE_TARGETS["nrms"]),
+                 "rule": None if below_speed_m_s is not None else
                  f"{BELOW_FACTOR:g} x the lower of the reference's V_nl (steps) and its Hopf speed"}
     small = small_transient(p, veh, law, h, BELOW_RUN_S, model=model, hopf_speed_m_s=hopf)
     V_f = rng[1]

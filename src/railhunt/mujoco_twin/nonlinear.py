@@ -159,7 +159,7 @@ def steps_method_mujoco(
     railhunt.analysis.bifurcation.MethodResult
         ``"steps"``, its ``critical_speed_m_s`` [m/s] (None on failure), settings and the visited speeds and amplitudes.
     """
-    from ..analysis.bifurcation import MethodResult, _is_hunting, _steps_settings
+    from ..analysis.bifurcation import MethodResult, _is_hunting, _steps_settings, run_until_settled
 
     t0 = time.perf_counter()
     veh = load_vehicle(vehicle)
@@ -177,7 +177,9 @@ def steps_method_mujoco(
     x0[veh.state_names.index(f"Y_{veh.wheelsets[0].name}")] = disturbance_m
     V = hi
     r.start(x0, V)
-    amp, ratio = r.run(2 * run_s, window_s)
+    # the top speed: a run twice as long, then the reference's rule of every step
+    amp, ratio = run_until_settled(lambda: r.run(run_s, window_s), threshold_m, sustain,
+                                   first=r.run(2 * run_s, window_s))
     if not _is_hunting(amp, ratio, threshold_m, sustain):
         return MethodResult("steps", None, settings, time.perf_counter() - t0,
                             {"failure": f"no hunting at the highest speed {hi * 3.6:g} km/h"})
