@@ -1,8 +1,8 @@
 """numba kernels of :mod:`railhunt.solvers.nonlinear_rk4` (imported only when numba is there).
 
 Module-level functions with railhunt's cached ``njit`` (:mod:`railhunt._jit`: keyed on the source of this
-module and of the FASTSIM kernel it compiles in), served from numba's on-disk cache across processes.
-FASTSIM is the kernel of :mod:`railhunt.wheel_rail.patch._fastsim_numba`.
+module and of the kernels it compiles in), served from numba's on-disk cache across processes. The creep law
+of each wheel is :func:`railhunt.solvers._creep_numba.contact_forces`, which the profile kernel shares.
 """
 
 from __future__ import annotations
@@ -13,92 +13,26 @@ import numpy as np
 
 from .._jit import njit
 
-from ..wheel_rail.patch._fastsim_numba import integrals_one as fastsim_one
+from ._creep_numba import contact_forces
 
 __all__ = ["run"]
 
 
 @njit(fastmath=False, error_model="numpy")
 def law_forces(law, xi, N, V, lp, F, fg, work, buf):
+    """Each wheel's creep forces by :func:`~railhunt.solvers._creep_numba.contact_forces` into ``F`` (``F_x`` of
+    both wheels, then ``F_y``, then ``M_z``), the set's ellipse and flexibilities scaled by the wheel's load."""
     # lp: f11, f12, f22, f33, mu, kA, kS, A, B, a0, b0, N0, L1, L2, L3 (ellipse and flexibilities at N0)
     # fg: the FASTSIM grid (v, du, dv, uc, um, step, g)
     f11, f12, f22, f33 = lp[0], lp[1], lp[2], lp[3]
-    v_, du_, dv_, uc_, um_, st_, g_ = fg
+    K_S = 1.0 + 6.3 * (1.0 - math.exp(-lp[9] / lp[10]))
     for w in range(2):
-        xx, yy, sp = xi[w], xi[2 + w], xi[4 + w]
-        Fx = -f33 * xx
-        Fy = -f11 * yy - f12 * sp
-        Mz = f12 * yy - f22 * sp
         n = N[w] if N[w] > 0.0 else 0.0
-        if law == 0:
-            F[w] = Fx
-            F[2 + w] = Fy
-            F[4 + w] = Mz
-        elif law == 1:  # Shen-Hedrick-Elkins: forces and moment times the ratio of the resultant
-            m = math.sqrt(Fx * Fx + Fy * Fy)
-            limit = lp[4] * n
-            if limit <= 0.0:
-                r = 0.0
-            else:
-                beta = m / limit
-                r = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
-            F[w] = r * Fx
-            F[2 + w] = r * Fy
-            F[4 + w] = r * Mz
-        elif law == 2:  # Polach with spin (railhunt.wheel_rail.creep_laws.Polach)
-            kA, kS, A, B = lp[5], lp[6], lp[7], lp[8]
-            a = lp[9] * (n / lp[11]) ** (1.0 / 3.0) if n > 0.0 else 0.0
-            K_S = 1.0 + 6.3 * (1.0 - math.exp(-lp[9] / lp[10]))
-            syc = yy + sp * a
-            if not abs(syc) > abs(yy):
-                syc = yy
-            s = math.sqrt(xx * xx + yy * yy)
-            sC = math.sqrt(xx * xx + syc * syc)
-            mu = lp[4] * ((1.0 - A) * math.exp(-B * V * sC) + A)
-            limit = mu * n
-            FKx = -f33 * xx
-            FKy = -f11 * yy
-            if limit <= 0.0:
-                F[w] = 0.0
-                F[2 + w] = 0.0
-                F[4 + w] = 0.0
-            else:
-                if s > 0.0:
-                    stiff = math.sqrt(FKx * FKx + FKy * FKy) * sC / s
-                else:
-                    stiff = f11 * sC
-                eps = math.pi * stiff / (4.0 * limit)
-                if eps > 0.0:
-                    r = (kA * eps / (1.0 + (kA * eps) ** 2) + math.atan(kS * eps)) / (2.0 * eps)
-                else:
-                    r = 0.5 * (kA + kS)
-                if sC > 0.0:
-                    eM = (8.0 / 3.0) * f12 * abs(syc) / (max(a, 1e-300) * limit * K_S)
-                    e2 = eM * eM
-                    FyS = -f12 * sp * (abs(syc) / sC) * (1.0 / ((1.0 + e2) * (1.0 + e2)))
-                else:
-                    FyS = 0.0
-                F[w] = r * FKx
-                F[2 + w] = r * FKy + FyS
-                F[4 + w] = r * (f12 * yy - f22 * sp)
-        else:  # FASTSIM (railhunt.wheel_rail.creep_laws.Fastsim, patch.fastsim.fastsim_forces)
-            if n > 0.0 and lp[4] > 0.0:
-                rr = (n / lp[11]) ** (1.0 / 3.0)
-                a = lp[9] * rr
-                b = lp[10] * rr
-                muN = lp[4] * n
-                c0 = math.pi * a * b / (2.0 * muN)
-                fastsim_one(a * c0 * xx / (lp[12] * rr), a * c0 * yy / (lp[13] * rr),
-                            a * b * c0 * sp / (lp[14] * rr), a * a * c0 * sp / (lp[14] * rr),
-                            v_, du_, dv_, uc_, um_, st_, g_, work, buf)
-                sc = muN * (2.0 / math.pi)
-                F[w] = sc * buf[0]
-                F[2 + w] = sc * buf[1]
-                F[4 + w] = sc * (a * buf[2] - b * buf[3])
-            else:
-                F[w] = 0.0 * xx
-                F[2 + w] = 0.0 * yy
-                F[4 + w] = 0.0 * sp
+        rr = (n / lp[11]) ** (1.0 / 3.0) if law >= 2 and n > 0.0 else 0.0
+        contact_forces(law, xi[w], xi[2 + w], xi[4 + w], n, V, f11, f12, f22, f33, lp[9] * rr, lp[10] * rr, K_S,
+                       lp[12] * rr, lp[13] * rr, lp[14] * rr, lp[4], lp[5], lp[6], lp[7], lp[8], fg, work, buf,
+                       F[w::2])
+
 
 @njit(fastmath=False)
 def at_speed(V, A0, Ai, Al, Xi0, Xi1, A, Xi):

@@ -2,8 +2,9 @@
 
 The arithmetic of :class:`railhunt.wheel_rail.profile_contact.forces.ProfileContact` (the numpy path it is
 tested against to 1e-12), one contact at a time; the creep laws of :mod:`railhunt.wheel_rail.creep_laws` per
-contact on its own coefficients and ellipse (FASTSIM through the kernel of
-:mod:`railhunt.wheel_rail.patch._fastsim_numba`). Module-level functions with railhunt's cached ``njit``.
+contact on its own coefficients and ellipse (:func:`railhunt.solvers._creep_numba.contact_forces`, which the
+cone's kernel shares; Shen-Hedrick-Elkins is written out in :func:`one_run`'s loop, as the rest of its
+right-hand side is). Module-level functions with railhunt's cached ``njit``.
 """
 
 from __future__ import annotations
@@ -15,84 +16,24 @@ from numba import prange
 
 from .._jit import njit
 
-from ..wheel_rail.patch._fastsim_numba import integrals_one as fastsim_one
+from ._creep_numba import contact_forces
 
 __all__ = ["run", "run_parallel", "one_run"]
 
 
 @njit(fastmath=False, error_model="numpy")
 def contact_law(law, xx, yy, sp, Nn, V, f11, f12, f22, f33, a, b, lp, fg, work, buf, F):
-    """``(F_x, F_y, M_z)`` of one contact into ``F[0:3]`` (lp: mu, kA, kS, A, B)."""
-    Fx = -f33 * xx
-    Fy = -f11 * yy - f12 * sp
-    Mz = f12 * yy - f22 * sp
-    if law == 0:
-        F[0] = Fx
-        F[1] = Fy
-        F[2] = Mz
-    elif law == 1:  # Shen-Hedrick-Elkins: forces and moment times the ratio of the resultant
-        m = math.sqrt(Fx * Fx + Fy * Fy)
-        limit = lp[0] * Nn
-        if limit <= 0.0:
-            r = 0.0
-        else:
-            beta = m / limit
-            r = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
-        F[0] = r * Fx
-        F[1] = r * Fy
-        F[2] = r * Mz
-    elif law == 2:  # Polach with spin, on the contact's own ellipse (creep_laws._polach_one)
-        kA, kS, A, B = lp[1], lp[2], lp[3], lp[4]
-        K_S = 1.0 + 6.3 * (1.0 - math.exp(-a / b))
-        syc = yy + sp * a
-        if not abs(syc) > abs(yy):
-            syc = yy
-        s = math.sqrt(xx * xx + yy * yy)
-        sC = math.sqrt(xx * xx + syc * syc)
-        mu = lp[0] * ((1.0 - A) * math.exp(-B * V * sC) + A)
-        limit = mu * Nn
-        FKx = -f33 * xx
-        FKy = -f11 * yy
-        if not limit > 0.0:
-            F[0] = 0.0
-            F[1] = 0.0
-            F[2] = 0.0
-        else:
-            if s > 0.0:
-                stiff = math.sqrt(FKx * FKx + FKy * FKy) * sC / s
-            else:
-                stiff = f11 * sC
-            eps = math.pi * stiff / (4.0 * limit)
-            if eps > 0.0:
-                r = (kA * eps / (1.0 + (kA * eps) ** 2) + math.atan(kS * eps)) / (2.0 * eps)
-            else:
-                r = 0.5 * (kA + kS)
-            FyS = 0.0
-            if sC > 0.0:
-                eM = (8.0 / 3.0) * f12 * abs(syc) / (max(a, 1e-300) * limit * K_S)
-                e2 = eM * eM
-                FyS = -f12 * sp * (abs(syc) / sC) * (1.0 / ((1.0 + e2) * (1.0 + e2)))
-            F[0] = r * FKx
-            F[1] = r * FKy + FyS
-            F[2] = r * (f12 * yy - f22 * sp)
-    else:  # FASTSIM on the contact's ellipse (creep_laws.Fastsim, patch.fastsim._forces_one)
-        v_, du_, dv_, uc_, um_, st_, g_ = fg
-        mu = lp[0]
-        if Nn > 0.0 and mu > 0.0:
-            l1 = 8.0 * a * a * b / (3.0 * f33)
-            l2 = 8.0 * a * a * b / (3.0 * f11)
-            l3 = math.pi * a ** 3 * b / (4.0 * f12)
-            c0 = math.pi * a * b / (2.0 * (mu * Nn))
-            fastsim_one(a * c0 * xx / l1, a * c0 * yy / l2, a * b * c0 * sp / l3, a * a * c0 * sp / l3,
-                        v_, du_, dv_, uc_, um_, st_, g_, work, buf)
-            sc = mu * Nn * (2.0 / math.pi)
-            F[0] = sc * buf[0]
-            F[1] = sc * buf[1]
-            F[2] = sc * (a * buf[2] - b * buf[3])
-        else:
-            F[0] = 0.0
-            F[1] = 0.0
-            F[2] = 0.0
+    """``(F_x, F_y, M_z)`` of one contact into ``F[0:3]`` (lp: mu, kA, kS, A, B), on its own coefficients and
+    ellipse (:func:`~railhunt.solvers._creep_numba.contact_forces`; FASTSIM's flexibilities from them)."""
+    K_S = 1.0 + 6.3 * (1.0 - math.exp(-a / b)) if law == 2 else 0.0
+    if law == 3:
+        l1 = 8.0 * a * a * b / (3.0 * f33)
+        l2 = 8.0 * a * a * b / (3.0 * f11)
+        l3 = math.pi * a ** 3 * b / (4.0 * f12)
+    else:
+        l1 = l2 = l3 = 0.0
+    contact_forces(law, xx, yy, sp, Nn, V, f11, f12, f22, f33, a, b, K_S, l1, l2, l3, lp[0], lp[1], lp[2], lp[3],
+                   lp[4], fg, work, buf, F)
 
 
 @njit(fastmath=False, error_model="numpy")
