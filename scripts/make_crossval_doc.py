@@ -485,6 +485,34 @@ def twin_steps_free_spin(rng, step: float, start: float):
                                disturbance_m=start, axle_spin="free")
 
 
+def _compare_forces():
+    """scripts/compare_profile_forces.py as a module (the engines' forces at identical states)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare_profile_forces", ROOT / "scripts" / "compare_profile_forces.py")
+    cpf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cpf)
+    return cpf
+
+
+def flange_spin(V: float, Y: float = 6e-3) -> dict:
+    """At ``Y_w1`` = ``Y`` [m] on the reference's static pose, at rest, at ``V`` [m/s] (Shen-Hedrick-Elkins): the
+    axle's creep torque [N m] on the twin's hinge at ``V / r_c0`` (what a held spin takes), and the twin's yaw
+    moment [N m] there and at the torque-free spin (where a free hinge settles)."""
+    from railhunt.wheel_rail import ScaledKalker
+
+    cpf = _compare_forces()
+    ref, m, veh, law = cpf.engines(V)
+    zero = (0.0, 0.0, 0.0, 0.0)
+    off = ScaledKalker(0.0)
+    Z, phi = cpf.static_pose(lambda q: cpf.reference_forces(ref, q, zero, V, off)[0], Y)
+    q = np.array([Y, 0.0, Z, phi])
+    Q_held, _rows, torque = cpf.twin_forces(m, veh, q, zero, V, law)
+    w = cpf.torque_free_spin(m, veh, q, zero, V, law)
+    Q_free = cpf.twin_forces(m, veh, q, zero, V, law, spin_rate=w)[0]
+    return {"Y": Y, "torque": float(torque), "Qpsi_held": float(Q_held[1]), "Qpsi_free": float(Q_free[1])}
+
+
 #: States of the leading wheelset ``(Y [m], phi [rad])`` off the reference's rigid pose (``psi = Z = 0``, at
 #: rest), where the roll moves the twin's contacts: the centre and a shift short of the contact jump, each with
 #: and without a roll of 0.1 mrad (0.075 mm at the wheel).
@@ -494,11 +522,7 @@ ROLL_STATES = ((0.0, 0.0), (0.0, 1e-4), (2e-4, 0.0), (2e-4, 1e-4))
 def roll_off_pose(V: float) -> list[dict]:
     """Both engines' ``Q_Y`` [N] and ``Q_psi`` [N m] on ``w1`` at :data:`ROLL_STATES` (scripts/compare_profile_forces.py),
     with the left tread contact's lateral position [m] in each."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("compare_profile_forces", ROOT / "scripts" / "compare_profile_forces.py")
-    cpf = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(cpf)
+    cpf = _compare_forces()
 
     ref, m, veh, law = cpf.engines(V)
     rows = []
@@ -648,19 +672,27 @@ def profiles_section() -> list[str]:
         w(f"| {row['Y'] * 1e3:g} | {row['reference']:.1f} | {row['twin']:.1f} | {row['matched']:.1f} |")
     w("\n   With the split at the same place the loads agree to the rounding. The split alone does not explain the "
       "rest: the twin's nonlinear critical speed and its transients hardly change with it.\n")
+    from railhunt.analysis.bifurcation import STEPS_THRESHOLD
+    from railhunt.mujoco_twin.model import SPIN_HOLD_FACTOR
+
+    hold = f"{SPIN_HOLD_FACTOR:.0e}".replace("e+0", "e")
+    fs = flange_spin(d["flange_run"]["speed_m_s"])
     drift = twin_spin_drift(0.9 * min(nl["reference"], d["hopf_speed_m_s"]))
     drift_free = twin_spin_drift(0.9 * min(nl["reference"], d["hopf_speed_m_s"]), axle_spin="free")
     st = d["settings"]
     free = twin_steps_free_spin(tuple(st["steps_range_m_s"]), st["steps_step_m_s"], st["steps_start_m"])
     w("2. **The axle spin.** The reference model has no spin coordinate: its creepages take the axle at V / r_c0. "
       "On profiles the twin holds its spin hinges at that rate too (`axle_spin`, default `held` on profiles: an "
-      "armature of 1e8 I_wy on the hinge, joint-space inertia that leaves MuJoCo's gyroscopic moments to the axle's "
-      "own I_wy). In the transient's first second from 1 mm the leading axle's spin rate then stays within "
+      f"armature of {hold} I_wy on the hinge, joint-space inertia that leaves MuJoCo's gyroscopic "
+      "moments to the axle's own I_wy). In the transient's first second from 1 mm the leading axle's spin rate then stays within "
       f"{drift:.2g} of V / r_c0 (relative); with a free hinge (`axle_spin=\"free\"`, an unpowered wheelset) it departs "
       f"by up to {drift_free:.2g}, the order of the rolling-radius creepage itself (2 lambda Y / r_0 = "
-      f"{split['creepage_1mm']:.2g} at 1 mm with the tangent conicity), and at the flange the creep torque of the "
-      "loaded flange's larger radius (7.9 kN m at 185 km/h, scripts/compare_profile_forces.py) makes the free "
-      "twin's yaw moment 30 % larger. That is a different model, not a different implementation: with the free "
+      f"{split['creepage_1mm']:.2g} at 1 mm with the tangent conicity). At the flange (`Y_w1` = "
+      f"{fs['Y'] * 1e3:g} mm on the reference's static pose, {d['flange_run']['speed_km_h']:.2f} km/h) the loaded "
+      f"flange's larger radius puts a creep torque of {abs(fs['torque']) / 1e3:.2f} kN m on the axle, and at the "
+      f"torque-free spin the twin's yaw moment is {fs['Qpsi_free'] / 1e3:.2f} kN m against {fs['Qpsi_held'] / 1e3:.2f} "
+      "kN m at V / r_c0 (scripts/compare_profile_forces.py). That is a different model, not a different "
+      "implementation: with the free "
       f"hinge the twin's steps method gives {_kmh_or_none(free.critical_speed_m_s)} km/h (the reference's "
       f"{nl['reference'] * 3.6:.2f} km/h; held, {nl['mujoco'] * 3.6:.2f} km/h). On the cone the twin keeps the free "
       "hinge that its cross-validation measured (section 3: there the two wheels' creep torques cancel to first "
@@ -697,8 +729,8 @@ def profiles_section() -> list[str]:
     rolls = roll_off_pose(d["small_transient"]["speed_m_s"])
     w("5. **The roll off the rigid pose.** The reference's tables hold each contact where the rigid search put it "
       "for the shift (section 5 of the model note: a roll off the rigid pose changes the gaps, to first order, not "
-      "the contact positions); the twin's search finds the contacts of the rolled wheel. A roll of 0.1 mrad "
-      "(0.075 mm at the wheel) moves them, and near the jump it triggers the jump (the left tread contact's lateral "
+      "the contact positions); the twin's search finds the contacts of the rolled wheel. A roll of "
+      f"{max(r['phi'] for r in rolls) * 1e3:g} mrad moves them, and near the jump it triggers the jump (the left tread contact's lateral "
       "position, the flange regions' load, and the generalised forces on `w1` at rest, at the small transient's "
       "speed):\n")
     w("| Y [mm] | phi [mrad] | y_c left tread, ref / twin [mm] | flange regions' load, ref / twin [N] | "
@@ -723,8 +755,9 @@ def profiles_section() -> list[str]:
       f"{amps['reference'][-1] * 1e3:.3f}; twin {spd['mujoco'][-2]:.1f}: {amps['mujoco'][-2] * 1e3:.2f}, "
       f"{spd['mujoco'][-1]:.1f}: {amps['mujoco'][-1] * 1e3:.3f}. The cycle collapses there: the speeds are the "
       f"branches' folds, {nl['reference'] * 3.6:.2f} km/h ({nl['reference'] / hopf:.3f} times the Hopf speed) and "
-      f"{nl['mujoco'] * 3.6:.2f} km/h, within the bisection. (With the cone's threshold of 0.5 mm the method stopped "
-      "where the shrinking cycle passed 0.5 mm: a crossing of that amplitude, not the fold.) The fold is where the "
+      f"{nl['mujoco'] * 3.6:.2f} km/h, within the bisection. (With the cone's threshold of "
+      f"{STEPS_THRESHOLD * 1e3:g} mm the method stopped where the shrinking cycle passed it: a crossing of that "
+      "amplitude, not the fold.) The fold is where the "
       "cycle no longer crosses the jump: the region where item 5 shows the two definitions differ.\n")
     w("These numbers are held by tests/test_crossval_profiles.py with tolerances set from them "
       "(tests/data/tolerances.json), with two mutations that leave them: a delta_r 20 % too large in the reference's "

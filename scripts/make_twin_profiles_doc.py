@@ -27,13 +27,16 @@ sys.path.insert(0, str(ROOT / "src"))
 from railhunt import parameters  # noqa: E402
 from railhunt.io import atomic_path  # noqa: E402
 from railhunt.mujoco_twin import profile_search as ps  # noqa: E402
-from railhunt.mujoco_twin.model import profile_info  # noqa: E402
+from railhunt.mujoco_twin.model import SPIN_HOLD_FACTOR, profile_info  # noqa: E402
 from railhunt.mujoco_twin.profile_layout import (  # noqa: E402
     B_MIN_FACTOR, COARSE_NODES, CONTACT_MARGIN, REFINE_MARGIN, SLOTS)
 from railhunt.mujoco_twin.profile_setup import BACK_FACE, GAUGE_HEIGHT, JUMP_MIN, RANGE_MAX, SWEEP_STEP  # noqa: E402
 from railhunt.profiles import GRID_STEP  # noqa: E402
 from railhunt.vehicles import load_vehicle  # noqa: E402
 from railhunt.wheel_rail.contact_setup import ContactSetup  # noqa: E402
+
+#: The armature factor of a held axle spin, as the docs write it (1e8).
+HOLD = f"{SPIN_HOLD_FACTOR:.0e}".replace("e+0", "e")
 
 HEAVY_BEGIN = "<!-- heavy: checked by the slow test -->"
 SPEED_BEGIN = "<!-- speed: machine-dependent -->"
@@ -134,7 +137,7 @@ def cheap_sections(p=None) -> list[str]:
       f"midpoint lies on the flange side of the centred contact (none above {_mm(JUMP_MIN, 0)} mm: one region).\n")
     w("- The axles spin at `V / r_c0` (`r_c0` the twin's own centred rolling radius), held there as the reference "
       "holds them (the paper's model has no spin coordinate): `build_model(..., axle_spin=\"held\")`, the default on "
-      "profiles, puts an armature of 1e8 `I_wy` on each spin hinge, joint-space inertia that leaves MuJoCo's "
+      f"profiles, puts an armature of {HOLD} `I_wy` on each spin hinge, joint-space inertia that leaves MuJoCo's "
       "gyroscopic moments to the axle's own `I_wy`. A free hinge (`axle_spin=\"free\"`, the torque-free axle of an "
       "unpowered wheelset) is a different model on profiles: the loaded flange's larger rolling radius gives the "
       "axle a creep torque of first order (docs/crossval.md section 10).\n")

@@ -347,6 +347,8 @@ def _thresholds(summaries) -> str:
 
 
 def _intro(summaries) -> str:
+    from ..analysis.bifurcation import STEPS_THRESHOLD
+
     s = PROFILES_HUNTING_STUDY
     dft = _steps_defaults()
     gl, gh, gs = s["gauge_range_mm"]
@@ -374,7 +376,7 @@ Hopf speed, the speed lowered in steps of {100 * s['steps_fraction']:g} % of the
 {dft['window_s']:g} s before, the last interval bisected {dft['refine']} times; down to
 {s['range_factors'][0]:g} times the Hopf speed. A run that leaves the tables' range stops with its derailment line.
 The threshold is the method's rule on profiles (`railhunt.analysis.bifurcation.default_threshold`: half the shift
-at which the main contact first jumps, at most the cone's 0.5 mm): {_thresholds(summaries)}. Where the contact jumps
+at which the main contact first jumps, at most the cone's {STEPS_THRESHOLD * 1e3:g} mm): {_thresholds(summaries)}. Where the contact jumps
 near the centre, the cycles that survive below the Hopf speed are those that cross the jump, so the last step above
 the threshold is the fold of the branch, not the speed where a shrinking cycle passes a fixed amplitude."""
 
