@@ -364,7 +364,9 @@ JUMP_THRESHOLD_FRACTION = 0.5
 def _first_jump_shift(model: TruckModel) -> float | None:
     """The shift [m] where the main contact of the model's tables first jumps (None: the cone, or no jump)."""
     tables = getattr(model, "contact_tables", None)
-    jumps = [] if tables is None else tables.info.get("main_contact_jumps") or []
+    if tables is None:
+        return None
+    jumps = tables.info.get("main_contact_jumps") or []
     if not jumps:
         return None
     return max(min(int(j["index"]) for j in jumps), 1) * float(tables.step)

@@ -467,8 +467,8 @@ def crossval_profiles(
                "inclination": _f(getattr(c, "inclination", None)),
                "gauge_mm": None if getattr(c, "gauge", None) is None else float(c.gauge) * 1e3,
                "flange_back_mm": None if getattr(c, "flange_back", None) is None else float(c.flange_back) * 1e3}
-    settings = {"dt_s": h, "table_step_m": float(model.contact_tables.step), "steps_range_m_s": list(rng), "steps_step_m_s": step, "steps_start_m": float(start),
-                "steps_threshold_m": float(thr),
+    settings = {"dt_s": h, "table_step_m": float(getattr(model, "contact_tables").step), "steps_range_m_s": list(rng),
+                "steps_step_m_s": step, "steps_start_m": float(start), "steps_threshold_m": float(thr),
                 "below_factor": BELOW_FACTOR, "flange_run_s": FLANGE_RUN_S, "flange_window_s": FLANGE_WINDOW_S}
     return ProfileCrossval(veh.name, getattr(p, "name", "custom"), getattr(law, "name", str(law)), contact, hopf,
                            steps, below, flange, dofs, settings, small)
