@@ -372,11 +372,17 @@ def _first_jump_shift(model: TruckModel) -> float | None:
     return max(min(int(j["index"]) for j in jumps), 1) * float(tables.step)
 
 
+def threshold_for_jump(first_jump_m: float | None) -> float:
+    """The steps method's threshold [m] for a contact whose main contact first jumps at the shift
+    ``first_jump_m`` [m]: :data:`STEPS_THRESHOLD`, at most :data:`JUMP_THRESHOLD_FRACTION` of that shift (None:
+    the cone, or no jump). The rule both engines apply, each to its own contact search."""
+    return STEPS_THRESHOLD if first_jump_m is None else min(STEPS_THRESHOLD, JUMP_THRESHOLD_FRACTION * first_jump_m)
+
+
 def default_threshold(model: TruckModel) -> float:
-    """The threshold [m] of the steps method (and of the ramp on profiles): :data:`STEPS_THRESHOLD`, on profiles
-    at most :data:`JUMP_THRESHOLD_FRACTION` of the first jump's shift (0.125 mm on S1002 / 60E1 at 1:40)."""
-    first = _first_jump_shift(model)
-    return STEPS_THRESHOLD if first is None else min(STEPS_THRESHOLD, JUMP_THRESHOLD_FRACTION * first)
+    """The threshold [m] of the steps method (and of the ramp on profiles): :func:`threshold_for_jump` of the
+    model's tables (0.11 mm on S1002 / 60E1 at 1:40)."""
+    return threshold_for_jump(_first_jump_shift(model))
 
 
 def _hopf_start(model: TruckModel, lo: float, hi: float, start_amplitude: float, smoothing: float = 0.0):
@@ -941,15 +947,16 @@ def run_until_settled(run: Callable[[], tuple], threshold: float, sustain: float
 
 
 def _settled_step(model: TruckModel, V: float, x, run_s: float, dt: float, window_s: float, threshold: float,
-                  sustain: float):
-    """:func:`_hunting_amplitude` at V under :func:`run_until_settled`: ``(peak, ratio, x_end)``."""
-    state = [x]
+                  sustain: float, first: tuple | None = None):
+    """:func:`_hunting_amplitude` at V under :func:`run_until_settled`: ``(peak, ratio, x_end)``. With ``first``
+    (a result ``(peak, ratio, x_end)`` of a run made otherwise) the runs go on from its end state, not from ``x``."""
+    state = [x if first is None else first[2]]
 
     def run():
         amp, ratio, state[0] = _hunting_amplitude(model, V, state[0], run_s, dt, window_s)
         return amp, ratio, state[0]
 
-    return run_until_settled(run, threshold, sustain)
+    return run_until_settled(run, threshold, sustain, first)
 
 
 def steps_method(
@@ -984,16 +991,10 @@ def steps_method(
     x = model.disturbed_state(disturbance_m)
     V = hi
     dt_hi = _dt_for(model, V, dt_max)
-    state = [x]
-
-    def run_on():
-        amp_, ratio_, state[0] = _hunting_amplitude(model, V, state[0], run_s, dt_hi, window_s)
-        return amp_, ratio_, state[0]
-
     # the top speed: a run twice as long from the disturbance, then the rule of every step (a cycle whose window
     # peaks still wander by more than the sustain ratio runs on)
-    amp, ratio, x = run_until_settled(run_on, threshold_m, sustain,
-                                      first=_hunting_amplitude(model, V, x, 2 * run_s, dt_hi, window_s))
+    amp, ratio, x = _settled_step(model, V, x, run_s, dt_hi, window_s, threshold_m, sustain,
+                                  first=_hunting_amplitude(model, V, x, 2 * run_s, dt_hi, window_s))
     if not _is_hunting(amp, ratio, threshold_m, sustain):
         return MethodResult("steps", None, _steps_settings(step_m_s, run_s, window_s, threshold_m, disturbance_m),
                             time.perf_counter() - t0, {"failure": f"no hunting at the highest speed {hi * 3.6:g} km/h"})
@@ -1056,8 +1057,8 @@ def ramp_method(
     and the bias of each rate (its speed minus the extrapolation) is reported.
     """
     if threshold_m is None:
-        threshold_m = (0.5 * model.flange_clearance_m if _first_jump_shift(model) is None
-                       else default_threshold(model))
+        first = _first_jump_shift(model)
+        threshold_m = 0.5 * model.flange_clearance_m if first is None else threshold_for_jump(first)
     t0 = time.perf_counter()
     lo, hi = speed_range_m_s
     disturbance_m = _disturbance(model, disturbance_m)

@@ -159,17 +159,15 @@ def steps_method_mujoco(
     railhunt.analysis.bifurcation.MethodResult
         ``"steps"``, its ``critical_speed_m_s`` [m/s] (None on failure), settings and the visited speeds and amplitudes.
     """
-    from ..analysis.bifurcation import MethodResult, _is_hunting, _steps_settings, run_until_settled
+    from ..analysis.bifurcation import (MethodResult, _is_hunting, _steps_settings, run_until_settled,
+                                        threshold_for_jump)
 
     t0 = time.perf_counter()
     veh = load_vehicle(vehicle)
     p = model_parameters(params, veh)
     lo, hi = (float(v) for v in speed_range_m_s)
     if threshold_m is None:
-        from ..analysis.bifurcation import JUMP_THRESHOLD_FRACTION, STEPS_THRESHOLD
-
-        first = first_jump_shift(p, veh)
-        threshold_m = STEPS_THRESHOLD if first is None else min(STEPS_THRESHOLD, JUMP_THRESHOLD_FRACTION * first)
+        threshold_m = threshold_for_jump(first_jump_shift(p, veh))
     settings = {**_steps_settings(step_m_s, run_s, window_s, threshold_m, disturbance_m, sustain), "engine": "mujoco",
                 "dt_s": dt}
     r = _Runner(p, veh, law, dt, axle_spin)
