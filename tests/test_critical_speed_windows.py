@@ -102,8 +102,8 @@ def test_a_monotone_growth_rate_costs_no_probe(monkeypatch):
     calls = []
     orig = cs_mod._window_probe
 
-    def spy(g, speeds, values, xtol):
-        out = orig(lambda V: calls.append(V) or g(V), speeds, values, xtol)
+    def spy(g, speeds, values):
+        out = orig(lambda V: calls.append(V) or g(V), speeds, values)
         return out
 
     monkeypatch.setattr(cs_mod, "_window_probe", spy)

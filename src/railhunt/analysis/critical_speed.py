@@ -69,7 +69,7 @@ _HOPF_CHECK = 1e-6
 _PROBE_LEVELS = 4
 
 
-def _window_probe(g: Callable[[np.ndarray], np.ndarray], speeds, values, xtol: float):
+def _window_probe(g: Callable[[np.ndarray], np.ndarray], speeds, values):
     """An unstable window narrower than the grid, between its points: ``(a, g(a), b, g(b))`` or None.
 
     The grid brackets the first speed where the largest real part ``g``
@@ -82,8 +82,7 @@ def _window_probe(g: Callable[[np.ndarray], np.ndarray], speeds, values, xtol: f
     first speed found unstable closes a bracket with the stable point below
     it. ``g`` takes an array of speeds (the two midpoints of a level in one
     call); a monotone ``g`` (the usual truck) costs nothing. ``speeds`` and ``values``: the grid's stable
-    points in increasing speed. ``xtol`` is not used (the bracket is refined
-    by the caller).
+    points in increasing speed. The caller refines the bracket.
     """
     for i in range(1, len(values) - 1):
         if not (values[i] > values[i - 1] and values[i] >= values[i + 1]):
@@ -423,7 +422,7 @@ def _cold_brackets(search: StabilitySearch, idx: np.ndarray, grid: np.ndarray):
     return first, g_grid
 
 
-def _probe_windows(search: StabilitySearch, idx, first, g_grid, grid, xtol: float, a, b, ga, gb) -> None:
+def _probe_windows(search: StabilitySearch, idx, first, g_grid, grid, a, b, ga, gb) -> None:
     """:func:`_window_probe` for each design of ``idx`` whose grid values below its first unstable point
     have an interior local maximum; a window found replaces that design's bracket (in place)."""
     for col, design in enumerate(idx):
@@ -434,7 +433,7 @@ def _probe_windows(search: StabilitySearch, idx, first, g_grid, grid, xtol: floa
         if vals.size < 3 or not np.any((vals[1:-1] > vals[:-2]) & (vals[1:-1] >= vals[2:])):
             continue
         one = np.array([design])
-        window = _window_probe(lambda V: search.g(np.repeat(one, V.size), V), grid[:stop], list(vals), xtol)
+        window = _window_probe(lambda V: search.g(np.repeat(one, V.size), V), grid[:stop], list(vals))
         if window is not None:
             a[design], ga[design], b[design], gb[design] = window
 
@@ -564,7 +563,7 @@ def onset(
         j, k = c[sel], first[sel]
         a[j], b[j] = grid[k - 1], grid[k]
         ga[j], gb[j] = g_grid[k - 1, np.flatnonzero(sel)], g_grid[k, np.flatnonzero(sel)]
-        _probe_windows(search, c, first, g_grid, grid, xtol, a, b, ga, gb)
+        _probe_windows(search, c, first, g_grid, grid, a, b, ga, gb)
     eig = np.full(n, np.nan + 0j)
     todo = np.flatnonzero(np.isfinite(a))
     if todo.size:
@@ -691,7 +690,7 @@ def _onset_of_system(system: System, lo: float, hi: float, grid_points: int, xto
                 break
             seen.append(gv)
         if root is None:
-            window = _window_probe(lambda V: np.array([g(float(v)) for v in V]), grid[:len(seen)], seen, xtol)
+            window = _window_probe(lambda V: np.array([g(float(v)) for v in V]), grid[:len(seen)], seen)
             bracket = window if window is not None else bracket
             if bracket is not None:
                 a, _, b, _ = bracket
@@ -809,7 +808,7 @@ def _onset_one(parts: StackedParts, lo: float, hi: float, grid_points: int, xtol
             lam_b, blk_b = complex(lams[hit[0]]), int(blks[hit[0]])
             break
         seen.extend(float(v) for v in vals)
-    window = _window_probe(lambda V: rightmost(V)[0], grid[:len(seen)], seen, xtol)
+    window = _window_probe(lambda V: rightmost(V)[0], grid[:len(seen)], seen)
     if window is not None:
         bracket = window
         _, lam_at_b, blk_at_b = rightmost(np.array([window[2]]))
