@@ -537,10 +537,11 @@ def roll_off_pose(V: float) -> list[dict]:
     return rows
 
 
-def zero_crossings(V: float, start: float = 1e-3, T: float = 5.0, count: int = 8) -> list[tuple[float, float, float]]:
+def crossing_offsets(V: float, start: float = 1e-3, T: float = 5.0, count: int = 8) -> list[tuple[float, float, float]]:
     """The transient at ``V`` [m/s] from ``Y_w1 = start`` [m] in both engines (1 ms steps): the first ``count``
     upward zero crossings of ``Y_w1`` in each [s] (linear interpolation) and the reference's peak ``|Y_w1|`` [m]
     over the half period before each."""
+    from railhunt.analysis.signals import zero_crossings
     from railhunt.model import VehicleModel
     from railhunt.simulation import initial_state, simulate
     from railhunt.wheel_rail import creep_law
@@ -551,11 +552,7 @@ def zero_crossings(V: float, start: float = 1e-3, T: float = 5.0, count: int = 8
     r = simulate(m, V, T, 1e-3, {"Y_w1": start})
     j = mt.simulate_mujoco(m.params, V, T, 1e-3, initial_state({"Y_w1": start}, m), vehicle=veh, law=law)
 
-    def up(t, y):
-        i = np.flatnonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))
-        return t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
-
-    a, b = up(r.t, r["Y_w1"]), up(j.t, j["Y_w1"])
+    a, b = (zero_crossings(x.t, x["Y_w1"], upward=True) for x in (r, j))
     out = []
     for k in range(min(count, a.size, b.size)):
         lo = a[k - 1] if k else 0.0
@@ -672,8 +669,9 @@ def profiles_section() -> list[str]:
         w(f"| {row['Y'] * 1e3:g} | {row['reference']:.1f} | {row['twin']:.1f} | {row['matched']:.1f} |")
     w("\n   With the split at the same place the loads agree to the rounding. The split alone does not explain the "
       "rest: the twin's nonlinear critical speed and its transients hardly change with it.\n")
-    from railhunt.analysis.bifurcation import STEPS_THRESHOLD
+    from railhunt.analysis.bifurcation import STEPS_THRESHOLD, _first_jump_shift, steps_collapsed
     from railhunt.mujoco_twin.model import SPIN_HOLD_FACTOR
+    from railhunt.mujoco_twin.nonlinear import first_jump_shift
 
     hold = f"{SPIN_HOLD_FACTOR:.0e}".replace("e+0", "e")
     fs = flange_spin(d["flange_run"]["speed_m_s"])
@@ -709,7 +707,7 @@ def profiles_section() -> list[str]:
     w("\n   The difference between the engines stays where it is as the step falls, and each engine has converged "
       "in its step.\n")
     crossings = "; ".join(f"{a:.3f} / {b:.3f} ({p * 1e3:.2f} mm)"
-                          for a, b, p in zero_crossings(d["below"]["speed_m_s"], start=BELOW_START_M))
+                          for a, b, p in crossing_offsets(d["below"]["speed_m_s"], start=BELOW_START_M))
     small_floor = max(sm["reference_half_table_step_nrms"].values())
     w(f"4. **The transient's start: the floor rule.** A run judges the engines at the target's 2 % only if its own "
       f"discretisation moves it by much less: the start is the first of {BELOW_START_M * 1e3:g} mm halved up to "
@@ -748,14 +746,24 @@ def profiles_section() -> list[str]:
     thr = float(nl["steps"]["reference"]["settings"]["threshold_m"])
     amps = {k: nl["steps"][k]["detail"]["amplitude_m"] for k in ("reference", "mujoco")}
     spd = {k: nl["steps"][k]["detail"]["speed_km_h"] for k in ("reference", "mujoco")}
+    from railhunt.model import VehicleModel
+    from railhunt.wheel_rail import creep_law
+
+    jumps = {"reference": _first_jump_shift(VehicleModel(None, creep_law("she"), _profile_vehicle())),
+             "mujoco": first_jump_shift(None, _profile_vehicle())}
+    both = all(steps_collapsed(amps[k], thr) for k in amps)
+    reading = (f"The cycle collapses there in both: the speeds are the branches' folds, {nl['reference'] * 3.6:.2f} "
+               f"km/h ({nl['reference'] / hopf:.3f} times the Hopf speed) and {nl['mujoco'] * 3.6:.2f} km/h, within "
+               "the bisection." if both else
+               f"The cycle does not collapse in both engines: {nl['reference'] * 3.6:.2f} and "
+               f"{nl['mujoco'] * 3.6:.2f} km/h are where a cycle passed the threshold, not both folds.")
     w(f"6. **The steps: the fold.** The method's threshold on profiles is its rule's, half the shift where the "
-      f"reference's main contact first jumps ({thr * 1e3:.3g} mm; the twin's own sweep gives the same shift), below "
+      f"reference's main contact first jumps ({thr * 1e3:.3g} mm; the jump at {jumps['reference'] * 1e3:.3g} mm in the "
+      f"reference's tables, at {jumps['mujoco'] * 1e3:.3g} mm in the twin's own sweep), below "
       "the smallest cycle that still crosses the jump. The last hunting step and the next [km/h: mm]: reference "
       f"{spd['reference'][-2]:.1f}: {amps['reference'][-2] * 1e3:.2f}, {spd['reference'][-1]:.1f}: "
       f"{amps['reference'][-1] * 1e3:.3f}; twin {spd['mujoco'][-2]:.1f}: {amps['mujoco'][-2] * 1e3:.2f}, "
-      f"{spd['mujoco'][-1]:.1f}: {amps['mujoco'][-1] * 1e3:.3f}. The cycle collapses there: the speeds are the "
-      f"branches' folds, {nl['reference'] * 3.6:.2f} km/h ({nl['reference'] / hopf:.3f} times the Hopf speed) and "
-      f"{nl['mujoco'] * 3.6:.2f} km/h, within the bisection. (With the cone's threshold of "
+      f"{spd['mujoco'][-1]:.1f}: {amps['mujoco'][-1] * 1e3:.3f}. {reading} (With the cone's threshold of "
       f"{STEPS_THRESHOLD * 1e3:g} mm the method stopped where the shrinking cycle passed it: a crossing of that "
       "amplitude, not the fold.) The fold is where the "
       "cycle no longer crosses the jump: the region where item 5 shows the two definitions differ.\n")

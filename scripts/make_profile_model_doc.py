@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # the closed-form test pairs (a cone on a round rail)
 
 from railhunt.analysis import critical_speed, modes  # noqa: E402
-from railhunt.analysis.bifurcation import steps_method  # noqa: E402
+from railhunt.analysis.bifurcation import steps_collapsed, steps_method  # noqa: E402
 from railhunt.model import VehicleModel  # noqa: E402
 from railhunt.model.profile_model import ProfileVehicleModel  # noqa: E402
 from railhunt.parameters import load  # noqa: E402
@@ -398,8 +398,7 @@ def _steps_reading(res, Vc: float, speeds, amps) -> str:
     shape = ("The amplitudes fall steadily with the speed" if falling else "The amplitudes do not fall steadily "
              "with the speed")
     below = sum(1 for v in speeds if v < Vc * 3.6)
-    collapsed = len(amps) >= 2 and amps[-2] >= 2.0 * thr and amps[-1] <= 0.5 * thr
-    if collapsed:
+    if steps_collapsed(amps, thr):
         return (f"{shape}, through the Hopf point and {below} steps below it: small cycles, kept by the contact's "
                 "jump a fraction of a millimetre from the centre (sections 5 and 9). The threshold is the method's "
                 f"rule on profiles, half the shift of the first jump ({thr * 1e3:.3g} mm), below the smallest cycle "

@@ -1031,6 +1031,14 @@ def steps_method(
                                                    "resolution_km_h": (b - a) * 3.6})
 
 
+def steps_collapsed(amplitudes_m, threshold_m: float) -> bool:
+    """Whether the steps method's last two steps (peak |Y_w1| [m] of each) show a cycle that collapses: the last
+    hunting one at least twice the threshold, the next at most half of it. Then the method stopped at the branch's
+    fold, not where a shrinking cycle passed the threshold."""
+    a = list(amplitudes_m)
+    return len(a) >= 2 and a[-2] >= 2.0 * threshold_m and a[-1] <= 0.5 * threshold_m
+
+
 def _steps_settings(step, run, window, threshold, disturbance, sustain=0.998):
     return {"step_km_h": step * 3.6, "run_s": run, "window_s": window, "threshold_m": threshold,
             "sustain_ratio": sustain, "disturbance": {"Y_w1_m": disturbance}}

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["OscillationMetrics", "oscillation_metrics"]
+__all__ = ["OscillationMetrics", "oscillation_metrics", "zero_crossings"]
 
 
 @dataclass(frozen=True)
@@ -23,6 +23,15 @@ def line_slope(x: np.ndarray, y: np.ndarray) -> float:
     at a tenth of its cost), from the centred sums ``sum(dx dy) / sum(dx^2)``."""
     dx = x - x.mean()
     return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
+
+
+def zero_crossings(t: np.ndarray, y: np.ndarray, upward: bool = False) -> np.ndarray:
+    """Times [s] where ``y(t)`` changes sign (its sign bit), by linear interpolation between the samples; with
+    ``upward``, only those from negative to not negative."""
+    s = np.signbit(y)
+    change = (s[:-1] & ~s[1:]) if upward else (s[1:] != s[:-1])
+    idx = np.flatnonzero(change)
+    return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
 
 
 def _peaks(y: np.ndarray) -> np.ndarray:
@@ -50,10 +59,8 @@ def oscillation_metrics(t: np.ndarray, y: np.ndarray, t_start: float = 0.0) -> O
     if t.size and t[0] < t_start:
         keep = t >= t_start
         t, y = t[keep], y[keep]
-    s = np.signbit(y)
-    idx = np.flatnonzero(s[1:] != s[:-1])
-    if idx.size >= 3:
-        tz = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
+    tz = zero_crossings(t, y)
+    if tz.size >= 3:
         freq = 0.5 / float(np.mean(np.diff(tz)))
     else:
         freq = float("nan")
