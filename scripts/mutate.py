@@ -244,7 +244,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "the recorded time axis of a fixed-step run one sample short (times 1/n too short)"),
     Mutation(
         "zero_crossings_not_interpolated", "tolerance", "src/railhunt/analysis/signals.py",
-        "tz = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])", "tz = t[idx]",
+        "return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])", "return t[idx]",
         ("tests/test_stability.py::test_eigenvalue_matches_time_domain_growth",),
         "the frequency from zero crossings at the sample before each (not interpolated)"),
     Mutation(
